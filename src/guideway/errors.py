@@ -1,0 +1,100 @@
+"""Exceptions and the small validation helpers shared by every layer.
+
+Every error a user can provoke with bad input is a :class:`GuidewayValueError`
+(a :class:`ValueError`), and its message names the field, the value and what is
+allowed, so that ``except ValueError`` keeps working and a CLI can print it as is.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Iterable
+from typing import Any
+
+__all__ = [
+    "GuidewayValueError",
+    "ScenarioError",
+    "SolverError",
+    "check_finite",
+    "check_in_range",
+    "check_nonnegative",
+    "check_positive",
+    "closest_match",
+]
+
+
+class GuidewayValueError(ValueError):
+    """Invalid input: the message names the field, the value and what is allowed."""
+
+    def __init__(self, field: str, value: Any, allowed: str, hint: str = "") -> None:
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        self.hint = hint
+        msg = f"{field} = {value!r} is invalid: {allowed}"
+        if hint:
+            msg += f" ({hint})"
+        super().__init__(msg)
+
+
+class ScenarioError(GuidewayValueError):
+    """A scenario file (TOML) does not describe a valid case."""
+
+
+class SolverError(ValueError):
+    """A model cannot be solved as asked (for example an undamped resonance in the band)."""
+
+
+def closest_match(name: str, candidates: Iterable[str]) -> str | None:
+    """The closest of ``candidates`` to ``name`` (for "did you mean" hints), or None."""
+    found = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
+def _as_float(field: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        try:
+            import numpy as np
+
+            if isinstance(value, np.floating | np.integer):
+                return float(value)
+        except ImportError:  # pragma: no cover - numpy is a hard dependency
+            pass
+        raise GuidewayValueError(field, value, "must be a real number")
+    return float(value)
+
+
+def check_finite(field: str, value: Any) -> float:
+    """Return ``value`` as float; raise if it is not a finite real number."""
+    v = _as_float(field, value)
+    if not math.isfinite(v):
+        raise GuidewayValueError(field, value, "must be a finite real number")
+    return v
+
+
+def check_positive(field: str, value: Any) -> float:
+    """Return ``value`` as float; raise unless it is finite and > 0."""
+    v = check_finite(field, value)
+    if v <= 0.0:
+        raise GuidewayValueError(field, value, "must be > 0")
+    return v
+
+
+def check_nonnegative(field: str, value: Any) -> float:
+    """Return ``value`` as float; raise unless it is finite and >= 0."""
+    v = check_finite(field, value)
+    if v < 0.0:
+        raise GuidewayValueError(field, value, "must be >= 0")
+    return v
+
+
+def check_in_range(
+    field: str, value: Any, low: float, high: float, *, low_open: bool = False
+) -> float:
+    """Return ``value`` as float; raise unless ``low <= value <= high`` (or ``low < value``)."""
+    v = check_finite(field, value)
+    if (v <= low if low_open else v < low) or v > high:
+        bracket = "(" if low_open else "["
+        raise GuidewayValueError(field, value, f"must be in {bracket}{low:g}, {high:g}]")
+    return v

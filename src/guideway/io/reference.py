@@ -1,0 +1,120 @@
+"""Write the reference study: the CSV files of ``spec/OUTPUTS.md``, figures and a report."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from guideway.studies.reference import KEY_COLUMNS, ReferenceStudyResult
+
+__all__ = ["write_reference_study"]
+
+
+def _table_file(df: pd.DataFrame) -> pd.DataFrame:
+    cols = [c for c in KEY_COLUMNS if c in df.columns]
+    out = df[cols].copy()
+    out["value"] = df["value"].astype(float)
+    out["value_consistent"] = df["value_consistent"]
+    out["published"] = df["published"]
+    return out
+
+
+def write_reference_study(
+    result: ReferenceStudyResult, out_dir: str | Path, *, plots: bool = True
+) -> Path:
+    """Write every file of the study to ``out_dir``; returns the report's path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    result.table_1_1.to_csv(out / "table_1_1.csv", index=False)
+    result.ph_cg_offset.to_csv(out / "ph_cg_offset.csv", index=False)
+    for name, df in result.tables.items():
+        _table_file(df).to_csv(out / f"table_{name.replace('.', '_')}.csv", index=False)
+        df.to_csv(out / f"comparison_{name.replace('.', '_')}.csv", index=False)
+    result.summary.to_csv(out / "summary.csv", index=False)
+    result.tradeoff.to_csv(out / "fig_3_1_tradeoff.csv", index=False)
+    result.spectra.to_csv(out / "fig_3_2_third_octave.csv", index=False)
+    figures: list[str] = []
+    if plots:
+        import matplotlib.pyplot as plt
+
+        from guideway.plots.ride import plot_third_octave, plot_tradeoff
+
+        for name, (fig, _) in (
+            ("fig_3_1_tradeoff.png", plot_tradeoff(result.tradeoff)),
+            ("fig_3_2_third_octave.png", plot_third_octave(result.spectra)),
+        ):
+            fig.savefig(out / name, dpi=130)
+            plt.close(fig)
+            figures.append(name)
+    report = out / "report.md"
+    report.write_text(_report_markdown(result, figures), encoding="utf-8")
+    return report
+
+
+def _fmt(x: object) -> str:
+    if isinstance(x, float):
+        return "" if math.isnan(x) else f"{x:.4g}"
+    return str(x)
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    head = "| " + " | ".join(df.columns) + " |"
+    sep = "| " + " | ".join("---" for _ in df.columns) + " |"
+    body = ["| " + " | ".join(_fmt(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return "\n".join([head, sep, *body])
+
+
+def _report_markdown(result: ReferenceStudyResult, figures: list[str]) -> str:
+    lines = [
+        "# guideway reference study",
+        "",
+        "Recomputation of [NMI92] (Wormley et al., DOT/FRA/NMI-92/23, 1992) and the [PH] design",
+        f"example. g = {result.standard_gravity} m/s^2, v = 125 m/s, A = 6.1e-8 m, band 0.1-80 Hz.",
+        "",
+        "## Agreement with the published values",
+        "",
+        "A value agrees when it is within one unit of the printed last digit.",
+        "",
+        _md_table(result.summary) if len(result.summary) else "(no published values in this run)",
+        "",
+    ]
+    for name, df in result.tables.items():
+        have = df[df["published"].notna()]
+        off = have[~have["within_printed_digit"].astype(bool)]
+        lines += [
+            f"## Table {name}",
+            "",
+            f"{len(df)} rows computed, {len(have)} with a published value.",
+        ]
+        if len(off):
+            wanted = ("model", "n_suspensions", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz",
+                      "position", "quantity", "value", "published", "relative_error")  # fmt: skip
+            cols = [c for c in wanted if c in off]
+            lines += ["", "Rows outside the printed digit:", "", _md_table(off[cols])]
+        quirk = df["value_consistent"].notna()
+        if quirk.any():
+            ratio = float(np.mean(df.loc[quirk, "value_consistent"] / df.loc[quirk, "value"]))
+            lines += [
+                "",
+                f"{int(quirk.sum())} Model I point accelerations are printed with the "
+                "publication's output quirk (pitch acceleration without the absolute damper's "
+                "moment, MODEL.md §3); "
+                "`value_consistent` holds the physically consistent value "
+                f"(on average {ratio:.2f} "
+                "times the printed one).",
+            ]
+        lines.append("")
+    if result.skipped:
+        lines += ["## Not computed in this version", "", ", ".join(result.skipped), ""]
+    lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    lines += [
+        "",
+        "## Table 1.1 (sinusoidal guideway, 1 cm at 125 m/s)",
+        "",
+        _md_table(result.table_1_1),
+    ]
+    lines += ["", "## [PH] c.g. offset", "", _md_table(result.ph_cg_offset), ""]
+    return "\n".join(lines)

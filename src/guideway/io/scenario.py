@@ -1,0 +1,234 @@
+"""Scenario files (TOML) for ``guideway run``: schema, validation and conversion to models.
+
+Example (every key; see ``examples/two_suspension_model_iv.toml``)::
+
+    [suspension]            # the car's total suspension, as in [NMI92 Table 2.1]
+    model = "IV"
+    f_s_hz = 1.0
+    zeta_s = 0.25
+    f_u_hz = 5.0            # Models II-IV
+    zeta_u = 0.25           # Models III-IV
+    zeta_a = 0.25           # Models I and IV
+    mass_ratio = 0.25       # Models II-IV
+
+    [vehicle]
+    sprung_mass_kg = 40380.0
+    suspension_positions_m = [10.0, -10.0]
+    pitch_inertia_kg_m2 = 1.4537e6   # required unless one suspension at 0
+    pad_length_m = 3.75              # optional finite pads [PH 10]
+    length_m = 25.0                  # optional: suspensions must lie on the body
+
+    [train]                 # optional: identical cars
+    cars = 3
+    car_spacing_m = 25.0
+
+    [operation]
+    speed_m_per_s = 125.0
+
+    [roughness]
+    coefficient_m = 6.1e-8
+    exponent = 2.0
+
+    [outputs]
+    band_hz = [0.1, 80.0]
+    third_octave = true
+    standard_gravity = 9.81
+    points_m = []
+    formats = ["csv", "netcdf"]
+    plots = false
+
+Errors name the key (``suspension.zeta_s``), the value and what is allowed, and suggest the
+closest key for a typo.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from guideway.errors import GuidewayValueError, ScenarioError, closest_match
+from guideway.models.profiles import RandomRoughness
+from guideway.models.suspension import SuspensionDesign, SuspensionModel
+from guideway.models.vehicle import Car, Train
+
+__all__ = ["Scenario", "load_scenario", "parse_scenario"]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class SuspensionSection(_Strict):
+    model: Literal["I", "II", "III", "IV"]
+    f_s_hz: float
+    zeta_s: float = 0.0
+    zeta_a: float = 0.0
+    f_u_hz: float | None = None
+    zeta_u: float = 0.0
+    mass_ratio: float | None = None
+
+
+class VehicleSection(_Strict):
+    sprung_mass_kg: float
+    suspension_positions_m: list[float] = Field(default_factory=lambda: [0.0])
+    pitch_inertia_kg_m2: float | None = None
+    pad_length_m: float | None = None
+    length_m: float | None = None
+    cg_offset_m: float = 0.0
+
+
+class TrainSection(_Strict):
+    cars: int = 1
+    car_spacing_m: float = 25.0
+
+
+class OperationSection(_Strict):
+    speed_m_per_s: float
+
+
+class RoughnessSection(_Strict):
+    coefficient_m: float = 6.1e-8
+    exponent: float = 2.0
+
+
+def _default_formats() -> list[Literal["csv", "netcdf"]]:
+    return ["csv", "netcdf"]
+
+
+class OutputsSection(_Strict):
+    band_hz: tuple[float, float] = (0.1, 80.0)
+    third_octave: bool = True
+    standard_gravity: float = 9.81
+    points_m: list[float] = Field(default_factory=list)
+    formats: list[Literal["csv", "netcdf"]] = Field(default_factory=_default_formats)
+    plots: bool = False
+
+
+class Scenario(_Strict):
+    """A validated scenario: one car (or a train of identical cars) on random roughness."""
+
+    name: str = "scenario"
+    suspension: SuspensionSection
+    vehicle: VehicleSection
+    operation: OperationSection
+    train: TrainSection = Field(default_factory=TrainSection)
+    roughness: RoughnessSection = Field(default_factory=RoughnessSection)
+    outputs: OutputsSection = Field(default_factory=OutputsSection)
+
+    def design(self) -> SuspensionDesign:
+        s = self.suspension
+        return _field_errors(
+            "suspension",
+            lambda: SuspensionDesign(
+                model=SuspensionModel(s.model), f_s_hz=s.f_s_hz, zeta_s=s.zeta_s, zeta_a=s.zeta_a,
+                f_u_hz=s.f_u_hz, zeta_u=s.zeta_u, mass_ratio=s.mass_ratio,
+            ),
+        )  # fmt: skip
+
+    def vehicle_model(self) -> Train:
+        v = self.vehicle
+        design = self.design()
+        car = _field_errors(
+            "vehicle",
+            lambda: Car.with_equal_shares(
+                design=design,
+                sprung_mass=v.sprung_mass_kg,
+                positions_m=v.suspension_positions_m,
+                pitch_inertia=v.pitch_inertia_kg_m2,
+                pad_length_m=v.pad_length_m,
+                length_m=v.length_m,
+                cg_offset_m=v.cg_offset_m,
+                name=self.name,
+            ),
+        )
+        return _field_errors(
+            "train", lambda: Train.of_identical_cars(car, self.train.cars, self.train.car_spacing_m)
+        )
+
+    def roughness_model(self) -> RandomRoughness:
+        r = self.roughness
+        return _field_errors(
+            "roughness",
+            lambda: RandomRoughness(roughness_coefficient=r.coefficient_m, exponent=r.exponent),
+        )
+
+
+_KEY_ALIASES = {
+    "sprung_mass": "sprung_mass_kg",
+    "pitch_inertia": "pitch_inertia_kg_m2",
+    "positions_m": "suspension_positions_m",
+    "roughness_coefficient": "coefficient_m",
+}
+
+
+def _field_errors(section: str, build: Any) -> Any:
+    try:
+        return build()
+    except GuidewayValueError as exc:
+        key = _KEY_ALIASES.get(exc.field, exc.field)
+        raise ScenarioError(f"{section}.{key}", exc.value, exc.allowed, exc.hint) from None
+
+
+def _section_fields(path: tuple[Any, ...]) -> list[str]:
+    model: Any = Scenario
+    for part in path:
+        field = model.model_fields.get(part)
+        if field is None:
+            return []
+        model = field.annotation
+    return list(getattr(model, "model_fields", {}).keys())
+
+
+def _translate(exc: ValidationError) -> ScenarioError:
+    messages = []
+    first: tuple[str, Any, str, str] | None = None
+    for err in exc.errors():
+        loc = tuple(str(p) for p in err["loc"])
+        key = ".".join(loc)
+        if err["type"] == "extra_forbidden":
+            candidates = _section_fields(loc[:-1])
+            guess = closest_match(loc[-1], candidates)
+            allowed = f"unknown key; allowed keys here: {', '.join(candidates)}"
+            hint = f"did you mean '{'.'.join((*loc[:-1], guess))}'?" if guess else ""
+            item = (key, err.get("input"), allowed, hint)
+        elif err["type"] == "missing":
+            item = (key, None, "is required", "")
+        else:
+            item = (key, err.get("input"), err["msg"].lower(), "")
+        first = first or item
+        text = f"{item[0]} = {item[1]!r} is invalid: {item[2]}" + (
+            f" ({item[3]})" if item[3] else ""
+        )
+        messages.append(text)
+    assert first is not None
+    error = ScenarioError(*first)
+    if len(messages) > 1:
+        error.args = ("; ".join(messages),)
+    return error
+
+
+def parse_scenario(data: dict[str, Any]) -> Scenario:
+    """Validate a scenario dictionary (as read from TOML)."""
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _translate(exc) from None
+    scenario.vehicle_model()  # domain checks (positions on the body, model constraints, ...)
+    scenario.roughness_model()
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a TOML scenario file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError("scenario", str(p), "file not found")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("scenario", str(p), f"is not valid TOML: {exc}") from None
+    data.setdefault("name", p.stem)
+    return parse_scenario(data)

@@ -1,0 +1,62 @@
+"""Guideway inputs: stationary random roughness [NMI92 §2.3, App. A3].
+
+Span-periodic perturbations and measured profiles belong to later work (issue #3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import numpy.typing as npt
+
+from guideway.errors import check_in_range, check_positive
+
+__all__ = ["RandomRoughness"]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class RandomRoughness:
+    """Spatial roughness PSD ``S(Omega) = A / Omega^n`` (one-sided, ``Omega`` in cycles/m).
+
+    Parameters
+    ----------
+    roughness_coefficient
+        ``A`` [m^(3-n)... m for n = 2]; 6.1e-8 m is the study's welded steel rail,
+        2.4e-7 m a smooth highway [NMI92 §2.3].
+    exponent
+        ``n`` [-], 2 in the study (then the guideway *velocity* is white noise).
+
+    Notes
+    -----
+    At speed ``v`` the temporal one-sided PSD in m^2/Hz is
+    ``S_g(f) = A v^(n-1) / f^n`` (``f = v Omega``), i.e. ``A v / f^2`` for ``n = 2``.
+    """
+
+    roughness_coefficient: float
+    exponent: float = 2.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "roughness_coefficient",
+            check_positive("roughness_coefficient", self.roughness_coefficient),
+        )
+        object.__setattr__(self, "exponent", check_in_range("exponent", self.exponent, 0.0, 6.0))
+
+    def spatial_psd(self, wavenumber_cycles_per_m: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """``S(Omega)`` [m^2/(cycle/m)]."""
+        omega = np.asarray(wavenumber_cycles_per_m, dtype=float)
+        return self.roughness_coefficient / omega**self.exponent
+
+    def temporal_psd(
+        self, frequency_hz: npt.ArrayLike, speed_m_per_s: float
+    ) -> npt.NDArray[np.float64]:
+        """``S_g(f) = A |v|^(n-1) / f^n`` [m^2/Hz] seen at speed ``v``."""
+        f = np.asarray(frequency_hz, dtype=float)
+        v = abs(speed_m_per_s)
+        return self.roughness_coefficient * v ** (self.exponent - 1.0) / f**self.exponent
+
+    def velocity_psd_level(self, speed_m_per_s: float) -> float:
+        """For ``n = 2``: the white PSD of the guideway velocity, ``4 pi^2 A v`` [m^2/s^2/Hz]."""
+        return float(4.0 * np.pi**2 * self.roughness_coefficient * abs(speed_m_per_s))

@@ -1,0 +1,57 @@
+"""Report figures for ride and gap (matplotlib only; each function returns (fig, ax)).
+
+* :func:`plot_tradeoff` — RMS acceleration vs RMS gap for design families [NMI92 Fig. 3.1].
+* :func:`plot_third_octave` — one-third-octave acceleration and gap spectra with the
+  ISO 2631 reduced-comfort boundary [NMI92 Fig. 3.2].
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+
+import matplotlib.pyplot as plt
+import pandas as pd
+from matplotlib.figure import Figure
+
+__all__ = ["plot_third_octave", "plot_tradeoff"]
+
+
+def plot_tradeoff(tradeoff: pd.DataFrame, *, title: str | None = None) -> tuple[Figure, Any]:
+    """Curves of ``acc_rms_g`` against ``gap_rms_m`` [cm], one per ``family``."""
+    fig, ax = plt.subplots(figsize=(7.0, 5.0), layout="constrained")
+    for fam, grp in tradeoff.groupby("family", sort=False):
+        ax.plot(grp["gap_rms_m"] * 100.0, grp["acc_rms_g"], marker="o", ms=3, label=str(fam))
+    ax.set_xlabel("RMS gap variation [cm]")
+    ax.set_ylabel("RMS car-body acceleration [g]")
+    ax.axhline(0.04, color="0.4", ls="--", lw=0.8)
+    ax.text(ax.get_xlim()[1], 0.04, " 0.04 g", va="center", ha="left", fontsize=8, color="0.3")
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncols=2)
+    ax.set_title(title or "Ride / gap trade-off, 1-D vehicle, 125 m/s, A = 6.1e-8 m")
+    return fig, ax
+
+
+def plot_third_octave(spectra: pd.DataFrame, *, title: str | None = None) -> tuple[Figure, Any]:
+    """One-third-octave RMS acceleration (with the ISO 2631 boundary) and gap per design."""
+    fig, (ax_a, ax_g) = plt.subplots(1, 2, figsize=(11.0, 4.5), layout="constrained")
+    for design, grp in spectra.groupby("design", sort=False):
+        ax_a.step(grp["nominal_hz"], grp["acc_rms_m_s2"], where="mid", label=str(design))
+        ax_g.step(grp["nominal_hz"], grp["gap_rms_m"] * 1000.0, where="mid", label=str(design))
+    first = spectra[spectra["design"] == spectra["design"].iloc[0]]
+    ax_a.plot(first["nominal_hz"], first["iso2631_boundary_m_s2"], "k--", lw=1.2,
+              label="ISO 2631 1-h reduced comfort")  # fmt: skip
+    for ax in (ax_a, ax_g):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("one-third-octave band centre [Hz]")
+        ax.grid(True, which="both", alpha=0.3)
+    ax_a.set_ylabel("RMS acceleration in band [m/s²]")
+    ax_g.set_ylabel("RMS gap variation in band [mm]")
+    ax_a.legend(fontsize=7)
+    fig.suptitle(title or "One-third-octave spectra, 1-D vehicle, 125 m/s")
+    return fig, (ax_a, ax_g)

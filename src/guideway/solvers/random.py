@@ -1,0 +1,336 @@
+"""Response to stationary random roughness: PSDs, band RMS, one-third-octave RMS.
+
+Mean square of output ``y`` over a band (MODEL.md §4.1)::
+
+    sigma_y^2 = int_{f1}^{f2} |H_y(j 2 pi f)|^2 S_g(f) df,   S_g(f) = A v^(n-1) / f^n
+
+Two integration schemes (see :mod:`guideway.solvers.quadrature`):
+
+* ``"exact"`` — for ``n = 2`` the guideway *velocity* ``w = z_g'`` is white with one-sided PSD
+  ``4 pi^2 A v``; when every suspension sees the same input (one suspension, or all at one
+  position, and point contacts) the response is that of the state-space model ::
+
+      q_r' = v_q - T w,   M v_q' = -K q_r - C v_q + (C_g 1) w        (q_r = q - T z_g)
+
+  whose transfer ``H_w(s) = C (sI - A)^-1 B + D`` is rational; its band integral is computed
+  in closed form from poles and residues: ``sigma^2 = 2 pi A v int |H_w(jw)|^2 dw``.
+* ``"adaptive"`` — otherwise (delayed inputs along a finite car, pads, ``n != 2``):
+  vectorised adaptive Gauss-Kronrod on panels seeded at the resonances.
+
+``method="auto"`` picks the exact scheme where it applies, for designs whose eigenvector
+matrix is well conditioned, and the adaptive one for the rest.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, SolverError, check_positive
+from guideway.models.equations import LinearModel, assemble
+from guideway.models.profiles import RandomRoughness
+from guideway.models.vehicle import Car, Train
+from guideway.solvers.frequency import check_speed, frequency_response_array
+from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
+from guideway.solvers.results import outputs_to_dataset
+
+__all__ = ["RandomResponse", "RandomResponseSolver", "band_mean_square", "system_poles"]
+
+Method = Literal["auto", "exact", "adaptive"]
+FloatArray = npt.NDArray[np.float64]
+
+#: eigenvector matrices worse conditioned than this are integrated adaptively
+_MAX_EIGENVECTOR_CONDITION = 1e7
+
+
+def system_poles(model: LinearModel) -> npt.NDArray[np.complex128]:
+    """Poles (B, 2n) of the vehicle with the guideway held still; raises if not all stable."""
+    poles = np.asarray(np.linalg.eigvals(model.state_matrix()), dtype=complex)
+    _check_stable(poles)
+    return poles
+
+
+def _check_stable(poles: npt.NDArray[np.complex128]) -> None:
+    scale = np.maximum(np.abs(poles), 1e-300)
+    bad = np.argwhere(poles.real >= -1e-10 * scale)
+    if bad.size:
+        d, k = bad[0]
+        f = abs(poles[d, k].imag) / (2 * np.pi)
+        raise SolverError(
+            f"design {d} has an undamped or unstable mode (pole {poles[d, k]:.4g} rad/s, "
+            f"about {f:.4g} Hz): its random response is unbounded. Add damping "
+            "(zeta_s > 0, or zeta_a/zeta_u > 0 for Model I/III-IV)."
+        )
+
+
+def exact_applies(model: LinearModel, roughness: RandomRoughness) -> bool:
+    """True if every suspension sees the same input, pads are points and ``n = 2``."""
+    x = model.input_positions_m
+    invariant = np.einsum("bpn,n->bp", model.y_q, model.translation) + model.w_u.sum(axis=1)[None]
+    return bool(
+        roughness.exponent == 2.0
+        and np.ptp(x) == 0.0
+        and not np.any(model.pad_lengths_m)
+        and np.all(np.abs(invariant) < 1e-12)
+    )
+
+
+def _velocity_state_space(
+    model: LinearModel, sel: npt.NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(A, B, C, D) of the relative-coordinate model driven by the guideway velocity."""
+    m, c, k = model.mass[sel], model.damping[sel], model.stiffness[sel]
+    n = m.shape[1]
+    t = model.translation
+    cg = model.input_damping[sel].sum(axis=2)  # (B, n)
+    minv_k = np.linalg.solve(m, k)
+    minv_c = np.linalg.solve(m, c)
+    minv_cg = np.linalg.solve(m, cg[..., None])[..., 0]
+    b = len(sel)
+    a_mat = np.zeros((b, 2 * n, 2 * n))
+    a_mat[:, :n, n:] = np.eye(n)
+    a_mat[:, n:, :n] = -minv_k
+    a_mat[:, n:, n:] = -minv_c
+    b_vec = np.concatenate([np.broadcast_to(-t, (b, n)), minv_cg], axis=1)
+    ya = model.y_a[sel]
+    c_mat = np.concatenate([model.y_q[sel] - ya @ minv_k, model.y_v[sel] - ya @ minv_c], axis=2)
+    d_vec = np.einsum("bpn,bn->bp", ya, minv_cg) + model.w_v.sum(axis=1)[None]
+    return a_mat, b_vec, c_mat, d_vec
+
+
+def _exact_mean_square(
+    model: LinearModel,
+    sel: npt.NDArray[np.intp],
+    roughness: RandomRoughness,
+    speed: float,
+    bands: FloatArray,
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    a_mat, b_vec, c_mat, d_vec = _velocity_state_space(model, sel)
+    poles, vecs = np.linalg.eig(a_mat)
+    _check_stable(poles)
+    cond = np.linalg.cond(vecs)
+    good = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
+    vinv_b = np.linalg.solve(vecs, b_vec[..., None].astype(complex))[..., 0]
+    residues = (c_mat @ vecs) * vinv_b[:, None, :]
+    omega = 2.0 * np.pi * bands
+    integral = rational_band_integral(
+        poles, residues, d_vec.astype(complex), omega[:, 0], omega[:, 1]
+    )
+    scale = 2.0 * np.pi * roughness.roughness_coefficient * abs(speed)
+    return scale * integral, good
+
+
+def _breakpoints(poles: npt.NDArray[np.complex128]) -> FloatArray:
+    """Damped frequencies of the modes and their half-power neighbours [Hz]."""
+    p = poles[poles.imag > 0]
+    fd = p.imag / (2 * np.pi)
+    sigma = -p.real / (2 * np.pi)
+    pts = [fd + k * sigma for k in (-4, -2, -1, -0.5, 0, 0.5, 1, 2, 4)]
+    out = np.concatenate(pts)
+    return np.asarray(out[out > 0], dtype=float)
+
+
+def _adaptive_mean_square(
+    model: LinearModel,
+    d: int,
+    roughness: RandomRoughness,
+    speed: float,
+    bands: FloatArray,
+    rtol: float,
+) -> FloatArray:
+    poles = np.asarray(np.linalg.eigvals(model.state_matrix()[d : d + 1]), dtype=complex)
+    _check_stable(poles)
+
+    def integrand(f: FloatArray) -> FloatArray:
+        h = frequency_response_array(model, f, speed, designs=slice(d, d + 1))[0]
+        return np.abs(h) ** 2 * roughness.temporal_psd(f, speed)[:, None]
+
+    return adaptive_band_integral(integrand, bands, breakpoints=_breakpoints(poles[0]), rtol=rtol)
+
+
+def band_mean_square(
+    model: LinearModel,
+    *,
+    speed_m_per_s: float,
+    roughness: RandomRoughness,
+    bands_hz: npt.ArrayLike,
+    method: Method = "auto",
+    rtol: float = 1e-10,
+) -> tuple[FloatArray, npt.NDArray[np.str_]]:
+    """Mean squares (B, nb, p) of every output over each band, and the method used per design."""
+    speed = check_speed(speed_m_per_s)
+    bands = np.atleast_2d(np.asarray(bands_hz, dtype=float))
+    if bands.shape[-1] != 2 or np.any(bands[:, 0] <= 0) or np.any(bands[:, 1] <= bands[:, 0]):
+        raise GuidewayValueError(
+            "band_hz", bands.tolist(), "needs [low, high] pairs with 0 < low < high (Hz)"
+        )
+    if method not in ("auto", "exact", "adaptive"):
+        raise GuidewayValueError("method", method, "must be 'auto', 'exact' or 'adaptive'")
+    n_designs = model.batch_size
+    result = np.empty((n_designs, bands.shape[0], len(model.outputs)))
+    used = np.full(n_designs, "adaptive", dtype="<U8")
+    remaining = np.arange(n_designs)
+    if method in ("auto", "exact"):
+        if not exact_applies(model, roughness):
+            if method == "exact":
+                raise GuidewayValueError(
+                    "method",
+                    method,
+                    "the exact scheme needs roughness exponent 2, point contacts and every "
+                    "suspension at one position; use 'auto' or 'adaptive'",
+                )
+        else:
+            values, good = _exact_mean_square(model, remaining, roughness, speed, bands)
+            result[good] = values[good]
+            used[good] = "exact"
+            remaining = remaining[~good]
+    for d in remaining:
+        result[d] = _adaptive_mean_square(model, int(d), roughness, speed, bands, rtol)
+    return result, used
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class RandomResponse:
+    """Response of a vehicle (or a batch) to random roughness at one speed.
+
+    Attributes
+    ----------
+    rms
+        RMS of every output over ``band_hz`` (Dataset; ``design`` dim for a batch).
+    method
+        Integration scheme used for each design (``"exact"`` or ``"adaptive"``).
+    """
+
+    model: LinearModel
+    speed_m_per_s: float
+    roughness: RandomRoughness
+    band_hz: tuple[float, float]
+    rms: xr.Dataset
+    method: tuple[str, ...]
+    single: bool
+    rtol: float = 1e-10
+
+    def band_rms(
+        self, bands_hz: npt.ArrayLike, *, band_coords: dict[str, object] | None = None
+    ) -> xr.Dataset:
+        """RMS of every output over each ``[low, high]`` band [Hz] (dim ``band``)."""
+        ms, _ = band_mean_square(
+            self.model,
+            speed_m_per_s=self.speed_m_per_s,
+            roughness=self.roughness,
+            bands_hz=bands_hz,
+            rtol=self.rtol,
+        )
+        bands = np.atleast_2d(np.asarray(bands_hz, dtype=float))
+        coords: dict[str, object] = {
+            "band_low_hz": ("band", bands[:, 0]),
+            "band_high_hz": ("band", bands[:, 1]),
+        }
+        coords.update(band_coords or {})
+        return outputs_to_dataset(
+            np.sqrt(np.maximum(ms, 0.0)),
+            self.model,
+            leading_dims=("design", "band"),
+            leading_coords=coords,
+            squeeze_design=self.single,
+            attrs=self.rms.attrs,
+        )
+
+    def psd(self, frequency_hz: npt.ArrayLike) -> xr.Dataset:
+        """One-sided response PSDs ``|H|^2 S_g`` [unit^2/Hz] at the given frequencies."""
+        f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        h = frequency_response_array(self.model, f, self.speed_m_per_s)
+        s = np.abs(h) ** 2 * self.roughness.temporal_psd(f, self.speed_m_per_s)[None, :, None]
+        return outputs_to_dataset(
+            s,
+            self.model,
+            leading_dims=("design", "frequency"),
+            leading_coords={"frequency": ("frequency", f, {"units": "Hz"})},
+            units_suffix="^2/Hz",
+            squeeze_design=self.single,
+            attrs=self.rms.attrs,
+        )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class RandomResponseSolver:
+    """RMS response to stationary random roughness.
+
+    Parameters
+    ----------
+    band_hz
+        Frequency band of the total RMS [Hz]; 0.1-80 Hz in the study.
+    method
+        ``"auto"`` (default), ``"exact"`` or ``"adaptive"``; see the module docstring.
+    rtol
+        Relative tolerance of the adaptive scheme (the exact one is exact to rounding).
+    points_m
+        Extra body points [m from the c.g.] for acceleration.
+    model_i_pitch_quirk
+        Reproduce the published Model I point accelerations (MODEL.md §3).
+    """
+
+    band_hz: tuple[float, float] = (0.1, 80.0)
+    method: Method = "auto"
+    rtol: float = 1e-10
+    points_m: tuple[float, ...] = ()
+    model_i_pitch_quirk: bool = False
+
+    def __post_init__(self) -> None:
+        lo, hi = (check_positive("band_hz", v) for v in self.band_hz)
+        if hi <= lo:
+            raise GuidewayValueError("band_hz", self.band_hz, "needs low < high")
+        check_positive("rtol", self.rtol)
+
+    def solve(
+        self,
+        vehicle: Car | Train | Sequence[Car | Train],
+        *,
+        speed_m_per_s: float,
+        roughness: RandomRoughness,
+    ) -> RandomResponse:
+        """RMS over ``band_hz`` of every output; a batch of same-structure vehicles at once."""
+        if not isinstance(roughness, RandomRoughness):
+            raise GuidewayValueError("roughness", roughness, "must be a guideway.RandomRoughness")
+        single = isinstance(vehicle, Car | Train)
+        model = assemble(
+            vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
+        )
+        ms, used = band_mean_square(
+            model,
+            speed_m_per_s=speed_m_per_s,
+            roughness=roughness,
+            bands_hz=[self.band_hz],
+            method=self.method,
+            rtol=self.rtol,
+        )
+        attrs = {
+            "speed_m_per_s": float(speed_m_per_s),
+            "roughness_coefficient_m": roughness.roughness_coefficient,
+            "roughness_exponent": roughness.exponent,
+            "band_low_hz": self.band_hz[0],
+            "band_high_hz": self.band_hz[1],
+            "quantity": "rms",
+        }
+        rms = outputs_to_dataset(
+            np.sqrt(np.maximum(ms[:, 0, :], 0.0)),
+            model,
+            leading_dims=("design",),
+            squeeze_design=single,
+            attrs=attrs,
+        )
+        return RandomResponse(
+            model=model,
+            speed_m_per_s=float(speed_m_per_s),
+            roughness=roughness,
+            band_hz=(float(self.band_hz[0]), float(self.band_hz[1])),
+            rms=rms,
+            method=tuple(str(u) for u in used),
+            single=single,
+            rtol=self.rtol,
+        )

@@ -1,0 +1,369 @@
+"""The built-in reference study: [NMI92] Tables 1.1 and 3.1-3.4 and the [PH] c.g.-offset modes.
+
+Every row of ``guideway/data/cases/table_X_Y.csv`` (the rows the study publishes) is
+recomputed from the model; published values shipped in ``guideway/data/published`` are
+set beside them with relative errors. Nothing here writes files: :mod:`guideway.io.reference`
+does, and :mod:`guideway.plots` draws the figures.
+
+Conventions that reproduce the publication (MODEL.md, established): ``g = 9.80 m/s^2``,
+``v = 125 m/s``, ``A = 6.1e-8 m``, band 0.1-80 Hz, equal suspension shares, the geometries of
+:mod:`guideway.models.parameter_sets` (Table 3.3 Model IV on the 1.25x car), and for the
+Model I front/rear accelerations of Tables 3.3/3.4 the output quirk (``value``) beside the
+physically consistent value (``value_consistent``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Sequence
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+
+from guideway.errors import GuidewayValueError
+from guideway.models.parameter_sets import (
+    NMI92_GEOMETRIES,
+    NMI92_ROUGHNESS,
+    NMI92_SPEED_M_PER_S,
+    NMI92_STANDARD_GRAVITY,
+    NMI92_TABLE_3_3_MODEL_IV,
+    PH_TABLE_1,
+    CarGeometry,
+)
+from guideway.models.suspension import SuspensionDesign, SuspensionModel
+from guideway.solvers.modal import modal_analysis
+from guideway.solvers.random import RandomResponseSolver
+from guideway.solvers.results import select_location
+from guideway.studies.families import third_octave_spectra, tradeoff_family
+
+__all__ = [
+    "KEY_COLUMNS",
+    "RANDOM_TABLES",
+    "ReferenceStudyResult",
+    "compare_with_published",
+    "design_from_row",
+    "load_cases",
+    "load_published",
+    "ph_cg_offset",
+    "run_reference_study",
+    "table_1_1",
+]
+
+KEY_COLUMNS = [
+    "table", "model", "n_suspensions", "mass_ratio", "zeta_s", "zeta_u", "zeta_a",
+    "f_s_hz", "f_u_hz", "input", "position", "quantity",
+]  # fmt: skip
+RANDOM_TABLES = ("3.1", "3.2", "3.3", "3.4")
+#: tables and files this version of the study computes
+AVAILABLE = ("1.1", "ph", *RANDOM_TABLES)
+#: tables of the publication that later versions add (span-periodic inputs, flexible guideway)
+PLANNED = ("4.1", "4.2", "4.3", "4.4", "4.5", "4.6", "4.7", "4.8", "4.9", "5.1", "5.2", "5.3")
+
+ProgressCallback = Callable[[str, int, int], None]
+
+
+def _read_package_csv(folder: str, table: str) -> pd.DataFrame | None:
+    name = f"table_{table.replace('.', '_')}.csv"
+    ref = resources.files("guideway").joinpath("data", folder, name)
+    if not ref.is_file():
+        return None
+    with ref.open("r", encoding="utf-8") as fh:
+        return pd.read_csv(fh, dtype=str, keep_default_na=False)
+
+
+def load_cases(table: str) -> pd.DataFrame:
+    """Rows the study computes for ``table`` (key columns as printed strings)."""
+    df = _read_package_csv("cases", table)
+    if df is None:
+        raise GuidewayValueError("table", table, "has no case list in guideway/data/cases")
+    return df
+
+
+def load_published(table: str) -> pd.DataFrame | None:
+    """Published values shipped for ``table`` (columns KEY_COLUMNS + value, note), or None."""
+    return _read_package_csv("published", table)
+
+
+def _opt(value: str) -> float | None:
+    return None if value in ("", "NA") else float(value)
+
+
+def design_from_row(row: pd.Series) -> SuspensionDesign:
+    """The suspension design of one case row."""
+    model = SuspensionModel.parse(row["model"])
+    return SuspensionDesign(
+        model=model,
+        f_s_hz=float(row["f_s_hz"]),
+        zeta_s=_opt(row["zeta_s"]) or 0.0,
+        zeta_a=_opt(row["zeta_a"]) or 0.0,
+        zeta_u=(_opt(row["zeta_u"]) or 0.0) if model.has_magnet_module else 0.0,
+        f_u_hz=_opt(row["f_u_hz"]) if model.has_magnet_module else None,
+        mass_ratio=_opt(row["mass_ratio"]) if model.has_magnet_module else None,
+    )
+
+
+def geometry_for(table: str, model: SuspensionModel, n_suspensions: int) -> CarGeometry:
+    """The car geometry of a table row (MODEL.md §3)."""
+    if table == "3.3" and model is SuspensionModel.IV:
+        return NMI92_TABLE_3_3_MODEL_IV
+    try:
+        return NMI92_GEOMETRIES[n_suspensions]
+    except KeyError:
+        raise GuidewayValueError(
+            "n_suspensions", n_suspensions, f"must be one of {sorted(NMI92_GEOMETRIES)}"
+        ) from None
+
+
+_DESIGN_COLUMNS = [
+    "model",
+    "n_suspensions",
+    "mass_ratio",
+    "zeta_s",
+    "zeta_u",
+    "zeta_a",
+    "f_s_hz",
+    "f_u_hz",
+]
+
+
+def random_table(
+    table: str,
+    *,
+    standard_gravity: float = NMI92_STANDARD_GRAVITY,
+    progress: ProgressCallback | None = None,
+) -> pd.DataFrame:
+    """Recompute a random-roughness table (3.1-3.4): one row per case row.
+
+    Columns: the key columns, ``value`` (publication conventions), ``value_consistent``
+    (the physically consistent value where it differs, else NaN).
+    """
+    cases = load_cases(table)
+    designs = cases[_DESIGN_COLUMNS].drop_duplicates().reset_index(drop=True)
+    values: dict[tuple[str, ...], tuple[float, float]] = {}
+    groups: dict[tuple[str, int, bool], list[int]] = {}
+    cars = []
+    for i in range(len(designs)):
+        row = designs.iloc[i]
+        design = design_from_row(row)
+        geometry = geometry_for(table, design.model, int(row["n_suspensions"]))
+        cars.append(geometry.car(design))
+        groups.setdefault(
+            (geometry.name, int(row["n_suspensions"]), design.model.has_magnet_module), []
+        ).append(i)
+    done = 0
+    for idx in groups.values():
+        batch = [cars[i] for i in idx]
+        consistent = RandomResponseSolver().solve(
+            batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
+        )
+        quirky = RandomResponseSolver(model_i_pitch_quirk=True).solve(
+            batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
+        )
+        for j, i in enumerate(idx):
+            key = tuple(designs.loc[i, _DESIGN_COLUMNS])
+            rms_c = consistent.rms.isel(design=j)
+            rms_q = quirky.rms.isel(design=j)
+            for pos in ("center", "front", "rear", "s1", "s2", "s3", "s4", "s5", "s6"):
+                for quantity in ("acc_rms_g", "gap_rms_m"):
+                    try:
+                        if quantity == "acc_rms_g":
+                            vq = (
+                                float(select_location(rms_q, "acceleration", pos))
+                                / standard_gravity
+                            )
+                            vc = (
+                                float(select_location(rms_c, "acceleration", pos))
+                                / standard_gravity
+                            )
+                        else:
+                            loc = "s1" if pos == "center" else pos
+                            vq = vc = float(select_location(rms_c, "gap", loc))
+                    except (GuidewayValueError, IndexError):
+                        continue
+                    values[(*key, pos, quantity)] = (vq, vc)
+        done += len(idx)
+        if progress:
+            progress(f"Table {table}", done, len(designs))
+    out = cases.copy()
+    val, cons = [], []
+    for _, row in cases.iterrows():
+        k = (*tuple(row[_DESIGN_COLUMNS]), row["position"], row["quantity"])
+        vq, vc = values[k]
+        val.append(vq)
+        cons.append(vc if not math.isclose(vq, vc, rel_tol=1e-12, abs_tol=0.0) else np.nan)
+    out["value"] = val
+    out["value_consistent"] = cons
+    return out
+
+
+def table_1_1(
+    *,
+    amplitude_m: float = 0.01,
+    speed_m_per_s: float = NMI92_SPEED_M_PER_S,
+    wavelengths_m: Sequence[float] = (5.0, 10.0, 20.0, 40.0, 80.0),
+    standard_gravity: float = NMI92_STANDARD_GRAVITY,
+    rms_limit_g: float = 0.04,
+) -> pd.DataFrame:
+    """[NMI92 Table 1.1]: a sinusoidal guideway of amplitude ``h`` passed at speed ``v``.
+
+    ``f = v/lambda``, guideway acceleration amplitude ``(2 pi f)^2 h`` (in g), and the
+    transmissibility that keeps the car at ``rms_limit_g``: ``rms_limit sqrt(2) / amplitude``.
+    """
+    lam = np.asarray(wavelengths_m, dtype=float)
+    f = speed_m_per_s / lam
+    acc_g = (2 * np.pi * f) ** 2 * amplitude_m / standard_gravity
+    return pd.DataFrame(
+        {
+            "wavelength_m": lam,
+            "frequency_hz": f,
+            "acceleration_amplitude_g": acc_g,
+            "transmissibility_for_0_04g_rms": rms_limit_g * math.sqrt(2.0) / acc_g,
+        }
+    )
+
+
+def ph_cg_offset(
+    r2_values: Iterable[float] = (0.5, 1.0, 2.0),
+    etas: Iterable[float] = (-0.2, -0.1, 0.0, 0.1, 0.2),
+) -> pd.DataFrame:
+    """Heave and pitch modes of the [PH Table 1] car versus c.g. offset ``eta`` [PH 21]."""
+    rows = []
+    for r2 in r2_values:
+        for eta in etas:
+            modes = modal_analysis(PH_TABLE_1.car(r2=r2, eta=eta))
+            heave = int(np.argmax(modes.heave_participation.values))
+            pitch = (
+                1 - heave
+                if modes.sizes["mode"] == 2
+                else int(np.argmax(modes.pitch_participation.values))
+            )
+            rows.append(
+                {
+                    "r2": r2,
+                    "eta": eta,
+                    "heave_frequency_hz": float(modes.natural_frequency_hz[heave]),
+                    "pitch_frequency_hz": float(modes.natural_frequency_hz[pitch]),
+                    "heave_damping_ratio": float(modes.damping_ratio[heave]),
+                    "pitch_damping_ratio": float(modes.damping_ratio[pitch]),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def printed_unit(value: str) -> float:
+    """One unit of the last printed digit of ``value`` (``"0.0098"`` -> 1e-4)."""
+    text = value.strip()
+    if "e" in text.lower():
+        mant, _, exp = text.lower().partition("e")
+        return printed_unit(mant) * 10.0 ** int(exp)
+    decimals = len(text.partition(".")[2]) if "." in text else 0
+    return 10.0**-decimals
+
+
+def compare_with_published(computed: pd.DataFrame, table: str) -> pd.DataFrame:
+    """Add ``published``, ``relative_error`` and ``within_printed_digit`` to ``computed``."""
+    published = load_published(table)
+    out = computed.copy()
+    out["published"] = np.nan
+    out["relative_error"] = np.nan
+    out["within_printed_digit"] = pd.array([pd.NA] * len(out), dtype="boolean")
+    if published is None:
+        return out
+    lookup = {tuple(r[KEY_COLUMNS]): r["value"] for _, r in published.iterrows()}
+    for i, row in out.iterrows():
+        printed = lookup.get(tuple(row[KEY_COLUMNS]))
+        if printed is None:
+            continue
+        p = float(printed)
+        out.loc[i, "published"] = p
+        out.loc[i, "relative_error"] = (row["value"] - p) / p if p else np.nan
+        out.loc[i, "within_printed_digit"] = abs(row["value"] - p) <= printed_unit(printed) * (
+            1 + 1e-9
+        )
+    return out
+
+
+def agreement_summary(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """Per table: rows, rows with a published value, median/max |relative error|, share
+    within one unit of the printed digit."""
+    rows = []
+    for name, df in tables.items():
+        if "published" not in df:
+            continue
+        have = df[df["published"].notna()]
+        err = have["relative_error"].abs()
+        rows.append(
+            {
+                "table": name,
+                "rows": len(df),
+                "published_rows": len(have),
+                "median_abs_relative_error": float(err.median()) if len(have) else np.nan,
+                "max_abs_relative_error": float(err.max()) if len(have) else np.nan,
+                "share_within_printed_digit": float(
+                    have["within_printed_digit"].astype(bool).mean()
+                )
+                if len(have)
+                else np.nan,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class ReferenceStudyResult:
+    """Tables of the reference study (DataFrames keyed by table name) and the summary."""
+
+    tables: dict[str, pd.DataFrame]
+    table_1_1: pd.DataFrame
+    ph_cg_offset: pd.DataFrame
+    summary: pd.DataFrame
+    standard_gravity: float
+    tradeoff: pd.DataFrame
+    spectra: pd.DataFrame
+    skipped: tuple[str, ...] = ()
+
+
+def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
+    """Tables named by ``--only`` (``"3.1,3.3"``), checked against what the study knows."""
+    if only is None:
+        return RANDOM_TABLES
+    items = [s.strip() for s in (only.split(",") if isinstance(only, str) else only) if s.strip()]
+    known = set(AVAILABLE) | set(PLANNED)
+    for item in items:
+        if item not in known:
+            raise GuidewayValueError(
+                "only", item, f"must be a table of the study: {', '.join(sorted(known))}"
+            )
+    return tuple(items)
+
+
+def run_reference_study(
+    *,
+    only: str | Sequence[str] | None = None,
+    standard_gravity: float = NMI92_STANDARD_GRAVITY,
+    progress: ProgressCallback | None = None,
+) -> ReferenceStudyResult:
+    """Recompute the study. ``only`` restricts the tables (Table 1.1 and the [PH] c.g. file
+    are always computed: they are cheap)."""
+    wanted = parse_only(only)
+    tables: dict[str, pd.DataFrame] = {}
+    skipped = []
+    for t in wanted:
+        if t in RANDOM_TABLES:
+            tables[t] = compare_with_published(
+                random_table(t, standard_gravity=standard_gravity, progress=progress), t
+            )
+        elif t in PLANNED:
+            skipped.append(t)
+    return ReferenceStudyResult(
+        tables=tables,
+        table_1_1=table_1_1(standard_gravity=standard_gravity),
+        ph_cg_offset=ph_cg_offset(),
+        summary=agreement_summary(tables),
+        standard_gravity=standard_gravity,
+        tradeoff=tradeoff_family(standard_gravity=standard_gravity),
+        spectra=third_octave_spectra(),
+        skipped=tuple(skipped),
+    )

@@ -82,11 +82,18 @@ def modal_analysis(vehicle: Car | Train) -> xr.Dataset:
 def heave_pitch_phase(
     car: Car, *, frequency_hz: npt.ArrayLike, speed_m_per_s: float
 ) -> xr.DataArray:
-    """Phase of the pitch response relative to the heave response [rad], ``arg(H_theta/H_z)``,
-    to the guideway profile at ``speed_m_per_s`` [PH 20]; in ``(-pi, pi]``."""
+    """Heave-pitch phase difference ``arg(H_z) - arg(H_theta)`` [rad], in ``(-pi, pi]``.
+
+    Phase of the c.g. heave response minus that of the pitch response (nose up positive) to
+    the guideway profile at ``speed_m_per_s`` [PH 20]. For a symmetric car the heave and
+    pitch input sums ``sum_n exp(-T_n s)`` (real) and ``sum_n x_n exp(-T_n s)`` (imaginary)
+    are 90 degrees apart at every frequency, so when the two modes have equal frequency and
+    damping this is the constant ``-pi/2`` of [PH] -- reported here as ``+-pi/2``, the sign
+    flipping where one of the (real-valued) sums changes sign.
+    """
     model = assemble(car)
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     h = frequency_response_array(model, f, speed_m_per_s)[0]
     idx = {o.quantity: i for i, o in enumerate(model.outputs) if o.car == 0}
-    phase = np.angle(h[:, idx["pitch_acceleration"]] / h[:, idx["heave_acceleration"]])
+    phase = np.angle(h[:, idx["heave_acceleration"]] / h[:, idx["pitch_acceleration"]])
     return xr.DataArray(phase, dims=("frequency",), coords={"frequency": f}, attrs={"units": "rad"})

@@ -1,0 +1,119 @@
+"""CLI and scenario files: runs, outputs, and clean errors (exit status 2, no traceback)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+
+from guideway.cli import main
+from guideway.errors import ScenarioError
+from guideway.io.scenario import load_scenario
+from tests.conftest import REPO
+
+EXAMPLE = REPO / "examples" / "two_suspension_model_iv.toml"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "case.toml"
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+GOOD = EXAMPLE.read_text(encoding="utf-8")
+
+
+def test_run_writes_csv_netcdf_and_plots(tmp_path):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["run", str(EXAMPLE), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "RMS acceleration" in result.output
+    rms = pd.read_csv(out / "rms.csv")
+    assert set(rms["quantity"]) >= {"acceleration", "gap", "stroke", "module_acceleration"}
+    ds = xr.open_dataset(out / "rms.nc", engine="scipy")
+    assert ds["acceleration"].sizes["point"] == 3
+    assert float(ds["gap"].max()) > 0
+    ds.close()
+    assert (out / "third_octave.csv").exists()
+    assert (out / "third_octave.png").stat().st_size > 10_000
+    comfort = pd.read_csv(out / "comfort.csv")
+    assert {"worst_ratio", "passes_iso2631_reduced_comfort"} <= set(comfort.columns)
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (("zeta_s = 0.25", "zeta_ss = 0.25"), "did you mean 'suspension.zeta_s'"),
+        (("zeta_s = 0.25", 'zeta_s = "high"'), "suspension.zeta_s"),
+        (("zeta_s = 0.25", "zeta_s = -0.25"), "suspension.zeta_s"),
+        (("sprung_mass_kg = 40380.0", "sprung_mass_kg = 0.0"), "vehicle.sprung_mass_kg"),
+        (("suspension_positions_m = [10.0, -10.0]", "suspension_positions_m = [14.0, -10.0]"),
+         "must lie on the car body"),
+        (('model = "IV"', 'model = "V"'), "suspension.model"),
+        (("speed_m_per_s = 125.0", "speed = 125.0"), "operation.speed_m_per_s"),
+    ],
+)  # fmt: skip
+def test_bad_scenarios_exit_2_with_a_clear_message(tmp_path, edit, needle):
+    path = _write(tmp_path, GOOD.replace(*edit))
+    with pytest.raises(ScenarioError):
+        load_scenario(path)
+    result = CliRunner().invoke(main, ["run", str(path), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert needle in result.output
+    assert "Traceback" not in result.output
+
+
+def test_missing_file_and_invalid_toml(tmp_path):
+    result = CliRunner().invoke(main, ["run", str(tmp_path / "nope.toml")])
+    assert result.exit_code == 2
+    assert "file not found" in result.output
+    bad = _write(tmp_path, "[suspension\nmodel=")
+    result = CliRunner().invoke(main, ["run", str(bad)])
+    assert result.exit_code == 2
+    assert "not valid TOML" in result.output
+
+
+def test_reference_only_and_bad_only(tmp_path):
+    out = tmp_path / "ref"
+    result = CliRunner().invoke(
+        main, ["reference", "--out", str(out), "--only", "3.1", "--no-plots", "-q"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "Table 3.1: 120 values" in result.output
+    t31 = pd.read_csv(out / "table_3_1.csv", dtype={"mass_ratio": str})
+    cases = pd.read_csv(
+        REPO / "src/guideway/data/cases/table_3_1.csv", dtype=str, keep_default_na=False
+    )
+    assert len(t31) == len(cases)
+    assert list(t31.columns[: len(cases.columns)]) == list(cases.columns)
+    assert list(t31.columns[len(cases.columns) :]) == ["value", "value_consistent", "published"]
+    for always in ("table_1_1.csv", "ph_cg_offset.csv"):
+        assert (out / always).exists()
+    ph = pd.read_csv(out / "ph_cg_offset.csv")
+    assert list(ph.columns) == ["r2", "eta", "heave_frequency_hz", "pitch_frequency_hz",
+                                "heave_damping_ratio", "pitch_damping_ratio"]  # fmt: skip
+    assert len(ph) == 15
+    result = CliRunner().invoke(main, ["reference", "--out", str(out), "--only", "9.9"])
+    assert result.exit_code == 2
+    assert "only = '9.9'" in result.output
+
+
+def test_help_is_there():
+    result = CliRunner().invoke(main, ["--help"])
+    assert result.exit_code == 0
+    assert "reference" in result.output
+    assert "run" in result.output
+
+
+def test_examples_run():
+    for script in sorted((REPO / "examples").glob("*.py")):
+        proc = subprocess.run(
+            [sys.executable, str(script)], capture_output=True, text=True, check=False
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert "RMS" in proc.stdout

@@ -1,0 +1,61 @@
+"""The import-layer contract: interfaces -> studies -> metrics -> solvers -> models.
+
+Each module may import only from its own layer or lower ones (``errors`` is the base of all).
+Checked on the source with ``ast``, so it fails the moment a wrong import is written.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "guideway"
+LAYERS = {
+    "errors": 0,
+    "models": 1,
+    "solvers": 2,
+    "metrics": 3,
+    "studies": 4,
+    "io": 5,
+    "plots": 5,
+    "cli": 6,
+    "__init__": 6,
+}
+
+
+def _layer(module: str) -> int:
+    part = module.split(".")[1] if module.count(".") else "__init__"
+    return LAYERS[part]
+
+
+def _modules():
+    for path in SRC.rglob("*.py"):
+        rel = path.relative_to(SRC.parent).with_suffix("")
+        name = ".".join(rel.parts).removesuffix(".__init__")
+        yield name, path
+
+
+@pytest.mark.parametrize(("name", "path"), list(_modules()))
+def test_imports_flow_one_way(name, path):
+    own = _layer(name) if name != "guideway" else LAYERS["__init__"]
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        targets = []
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("guideway"):
+            targets = [node.module]
+        elif isinstance(node, ast.Import):
+            targets = [a.name for a in node.names if a.name.startswith("guideway")]
+        for target in targets:
+            if target == "guideway":
+                assert name == "guideway.cli", f"{name} imports the package root"
+                continue
+            assert _layer(target) <= own, f"{name} (layer {own}) imports {target}"
+
+
+def test_models_do_not_import_numerics_beyond_numpy():
+    for path in (SRC / "models").glob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        assert "import xarray" not in text, path.name
+        assert "matplotlib" not in text, path.name

@@ -61,6 +61,15 @@ QUANTITY_DIM = {
 }
 
 
+class _SingleCar:
+    """A car seen as a one-car train, without re-validating it (batch assembly)."""
+
+    __slots__ = ("cars",)
+
+    def __init__(self, car: Car) -> None:
+        self.cars = (car,)
+
+
 @dataclasses.dataclass(frozen=True, slots=True)
 class OutputInfo:
     """Labels of one output row: ``quantity`` at ``location`` of car ``car``."""
@@ -117,20 +126,17 @@ class LinearModel:
         return a
 
 
-def _structure(train: Train) -> tuple[object, ...]:
+def _car_structure(car: Car) -> tuple[object, ...]:
     return (
-        train.car_positions_m,
+        car.pitch_inertia is not None,
         tuple(
-            (
-                car.has_pitch,
-                tuple(
-                    (m.position_m, m.suspension.model.has_magnet_module, m.pad_length_m)
-                    for m in car.mounts
-                ),
-            )
-            for car in train.cars
+            (m.position_m, m.suspension.model.has_magnet_module, m.pad_length_m) for m in car.mounts
         ),
     )
+
+
+def _structure(train: Train) -> tuple[object, ...]:
+    return (train.car_positions_m, tuple(_car_structure(car) for car in train.cars))
 
 
 def assemble(
@@ -154,19 +160,29 @@ def assemble(
     """
     if isinstance(vehicles, Car | Train):
         vehicles = [vehicles]
-    trains = [as_train(v) for v in vehicles]
-    if not trains:
+    vehicles = list(vehicles)
+    if not vehicles:
         raise GuidewayValueError("vehicles", [], "needs at least one vehicle")
-    ref = _structure(trains[0])
-    for i, t in enumerate(trains[1:], start=1):
-        if _structure(t) != ref:
+    if all(isinstance(v, Car) for v in vehicles):
+        # a batch of single cars: one template train, the cars stand for themselves
+        cars_only = [v for v in vehicles if isinstance(v, Car)]
+        trains: list[_SingleCar] | list[Train] = [_SingleCar(c) for c in cars_only]
+        template = as_train(cars_only[0])
+        structures = [_car_structure(c) for c in cars_only]
+    else:
+        full = [as_train(v) for v in vehicles]
+        trains = full
+        template = full[0]
+        structures = [_structure(t) for t in full]
+    ref = structures[0]
+    for i, s in enumerate(structures[1:], start=1):
+        if s != ref:
             raise GuidewayValueError(
                 f"vehicles[{i}]",
-                t.cars[0].name,
+                getattr(vehicles[i], "name", type(vehicles[i]).__name__),
                 "every vehicle of a batch must share the structure of vehicles[0] "
                 "(cars, suspension positions, models with/without magnet module, pads)",
             )
-    template = trains[0]
     batch = len(trains)
 
     # degrees of freedom

@@ -113,9 +113,11 @@ def _exact_mean_square(
     a_mat, b_vec, c_mat, d_vec = _velocity_state_space(model, sel)
     poles, vecs = np.linalg.eig(a_mat)
     _check_stable(poles)
-    cond = np.linalg.cond(vecs)
+    vinv = np.linalg.inv(vecs)
+    # 1-norm condition number of the eigenvector matrix
+    cond = np.abs(vecs).sum(axis=1).max(axis=1) * np.abs(vinv).sum(axis=1).max(axis=1)
     good = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
-    vinv_b = np.linalg.solve(vecs, b_vec[..., None].astype(complex))[..., 0]
+    vinv_b = (vinv @ b_vec[..., None])[..., 0]
     residues = (c_mat @ vecs) * vinv_b[:, None, :]
     omega = 2.0 * np.pi * bands
     integral = rational_band_integral(

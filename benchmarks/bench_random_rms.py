@@ -49,7 +49,9 @@ def quad_rms(car: gw.Car, roughness: gw.RandomRoughness, speed: float) -> tuple[
     m, c, k = model.mass[0], model.damping[0], model.stiffness[0]
     kg, cg = model.input_stiffness[0][:, 0], model.input_damping[0][:, 0]
     poles = np.linalg.eigvals(model.state_matrix()[0])
-    points = sorted({abs(p.imag) / (2 * np.pi) for p in poles if 0.1 < abs(p.imag) / (2 * np.pi) < 80})
+    points = sorted(
+        {abs(p.imag) / (2 * np.pi) for p in poles if 0.1 < abs(p.imag) / (2 * np.pi) < 80}
+    )
 
     def response(f: float) -> np.ndarray:
         w = 2 * math.pi * f
@@ -93,10 +95,15 @@ def main() -> None:
     err_gap = np.max(np.abs(gap[subset] / ref[:, 1] - 1))
     per_batch = t_batch / args.designs
     per_quad = t_quad / len(subset)
-    print(f"designs: {args.designs} random Model IV one-dimensional (methods used: {sorted(methods)})")
+    print(
+        f"designs: {args.designs} random Model IV one-dimensional (methods used: {sorted(methods)})"
+    )
     print(f"guideway batched  : {t_batch:8.3f} s total, {per_batch * 1e6:9.2f} us/design")
     print(f"scipy quad/design : {t_quad:8.3f} s for {len(subset)}, {per_quad * 1e6:9.2f} us/design")
-    print(f"max relative difference on the {len(subset)} shared designs: acceleration {err_acc:.2e}, gap {err_gap:.2e}")
+    print(
+        f"max relative difference on the {len(subset)} shared designs: "
+        + f"acceleration {err_acc:.2e}, gap {err_gap:.2e}"
+    )
     print(f"speed-up (time per design, quad / batched): {per_quad / per_batch:,.0f}x")
     if max(err_acc, err_gap) > 1e-6:
         raise SystemExit("accuracy check failed: schemes differ by more than 1e-6")

@@ -117,3 +117,14 @@ def test_examples_run():
         )
         assert proc.returncode == 0, proc.stderr
         assert "RMS" in proc.stdout
+
+
+def test_benchmark_script_runs_and_checks_accuracy():
+    """Not a timing test: the benchmark's own 1e-6 accuracy check must pass."""
+    script = REPO / "benchmarks" / "bench_random_rms.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--designs", "300", "--baseline", "5"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "speed-up" in proc.stdout

@@ -328,7 +328,7 @@ class ReferenceStudyResult:
 def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
     """Tables named by ``--only`` (``"3.1,3.3"``), checked against what the study knows."""
     if only is None:
-        return RANDOM_TABLES
+        return (*RANDOM_TABLES, *PLANNED)
     items = [s.strip() for s in (only.split(",") if isinstance(only, str) else only) if s.strip()]
     known = set(AVAILABLE) | set(PLANNED)
     for item in items:

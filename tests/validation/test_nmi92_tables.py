@@ -35,16 +35,16 @@ G = 9.80
 A = 6.1e-8
 V = 125.0
 
-#: (table, model, zeta_s, zeta_a, f_s, f_u, position, quantity) -> why it is not reproduced
+#: (table, model, mass_ratio, zeta_s, zeta_u, zeta_a, f_s, f_u, position, quantity) -> why
 KNOWN_DISCREPANCIES = {
-    ("3.1", "II", "0.1", "0", "1", "1", "center", "acc_rms_g"): (
+    ("3.1", "II", "0.25", "0.1", "0", "0", "1", "1", "center", "acc_rms_g"): (
         "lightest-damped design of the table (mode at 0.73 Hz with zeta = 0.036): the printed "
         "0.0358 is 2.5 % below the exact integral, as a coarse frequency grid would give"
     ),
-    ("3.1", "II", "0.1", "0", "1", "1", "center", "gap_rms_m"): (
+    ("3.1", "II", "0.25", "0.1", "0", "0", "1", "1", "center", "gap_rms_m"): (
         "same design: the printed 0.0077 is 3 % below the exact 0.00794"
     ),
-    ("3.3", "I", "0", "0.5", "1", "", "rear", "gap_rms_m"): (
+    ("3.3", "I", "", "0", "", "0.5", "1", "", "rear", "gap_rms_m"): (
         "printed 0.0045 equals the front value; the rear gap is 0.0048 and every neighbouring "
         "row has rear > front (0.0068 > 0.0064 at 0.5 Hz, 0.0037 > 0.0036 at 1.5 Hz): a slip"
     ),
@@ -53,8 +53,8 @@ KNOWN_DISCREPANCIES = {
 
 def _key(row: pd.Series) -> tuple[str, ...]:
     return (
-        row["table"], row["model"], row["zeta_s"], row["zeta_a"], row["f_s_hz"], row["f_u_hz"],
-        row["position"], row["quantity"],
+        row["table"], row["model"], row["mass_ratio"], row["zeta_s"], row["zeta_u"],
+        row["zeta_a"], row["f_s_hz"], row["f_u_hz"], row["position"], row["quantity"],
     )  # fmt: skip
 
 
@@ -77,17 +77,20 @@ def test_package_copy_of_published_values_is_the_shared_one():
 
 
 def test_every_published_value_is_reproduced_to_its_printed_digit(compared: pd.DataFrame):
-    assert len(compared) >= 120
+    table = str(compared["table"].iloc[0])
+    published = load_published(table)
+    assert published is not None
+    printed = {_key(r): r["value"] for _, r in published.iterrows()}  # the printed strings
+    assert len(compared) == len(published)
     failures = []
     for _, row in compared.iterrows():
-        unit = printed_unit(str(row["published"]))
-        # the published strings are in the shipped file; re-read the printed text for the unit
-        ok = abs(row["value"] - row["published"]) <= unit * (1 + 1e-9)
+        text = printed[_key(row)]
+        ok = abs(row["value"] - float(text)) <= printed_unit(text) * (1 + 1e-9)
         if _key(row) in KNOWN_DISCREPANCIES:
             assert not ok, f"{_key(row)} now agrees: remove it from KNOWN_DISCREPANCIES"
             continue
         if not ok:
-            failures.append((_key(row), row["value"], row["published"]))
+            failures.append((_key(row), row["value"], text))
     assert not failures, failures
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 import xarray as xr
 
+from guideway.errors import GuidewayValueError
 from guideway.models.equations import QUANTITY_DIM, QUANTITY_UNITS, LinearModel
 
 __all__ = ["outputs_to_dataset"]
@@ -82,8 +83,6 @@ def select_location(ds: xr.Dataset, quantity: str, location: str, car: int = 0) 
     mask = (cars == car) & (locs == location)
     hits = np.flatnonzero(mask)
     if hits.size != 1:
-        from guideway.errors import GuidewayValueError
-
         raise GuidewayValueError(
             "location",
             location,

@@ -21,6 +21,7 @@ from importlib import resources
 
 import numpy as np
 import pandas as pd
+import xarray as xr
 
 from guideway.errors import GuidewayValueError
 from guideway.models.parameter_sets import (
@@ -141,7 +142,6 @@ def random_table(
     """
     cases = load_cases(table)
     designs = cases[_DESIGN_COLUMNS].drop_duplicates().reset_index(drop=True)
-    values: dict[tuple[str, ...], tuple[float, float]] = {}
     groups: dict[tuple[str, int, bool], list[int]] = {}
     cars = []
     for i in range(len(designs)):
@@ -153,49 +153,45 @@ def random_table(
             (geometry.name, int(row["n_suspensions"]), design.model.has_magnet_module), []
         ).append(i)
     done = 0
-    for idx in groups.values():
+    by_design: dict[int, tuple[xr.Dataset, xr.Dataset]] = {}  # (publication, consistent)
+    for (_, n_suspensions, has_module), idx in groups.items():
         batch = [cars[i] for i in idx]
         consistent = RandomResponseSolver().solve(
             batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
         )
-        quirky = RandomResponseSolver(model_i_pitch_quirk=True).solve(
-            batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
-        )
+        # the output quirk touches only Model I cars with pitch (MODEL.md §3)
+        publication = consistent
+        if not has_module and n_suspensions > 1:
+            publication = RandomResponseSolver(model_i_pitch_quirk=True).solve(
+                batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
+            )
         for j, i in enumerate(idx):
-            key = tuple(designs.loc[i, _DESIGN_COLUMNS])
-            rms_c = consistent.rms.isel(design=j)
-            rms_q = quirky.rms.isel(design=j)
-            for pos in ("center", "front", "rear", "s1", "s2", "s3", "s4", "s5", "s6"):
-                for quantity in ("acc_rms_g", "gap_rms_m"):
-                    try:
-                        if quantity == "acc_rms_g":
-                            vq = (
-                                float(select_location(rms_q, "acceleration", pos))
-                                / standard_gravity
-                            )
-                            vc = (
-                                float(select_location(rms_c, "acceleration", pos))
-                                / standard_gravity
-                            )
-                        else:
-                            loc = "s1" if pos == "center" else pos
-                            vq = vc = float(select_location(rms_c, "gap", loc))
-                    except (GuidewayValueError, IndexError):
-                        continue
-                    values[(*key, pos, quantity)] = (vq, vc)
+            by_design[i] = (publication.rms.isel(design=j), consistent.rms.isel(design=j))
         done += len(idx)
         if progress:
             progress(f"Table {table}", done, len(designs))
+    design_index = {tuple(designs.loc[i, _DESIGN_COLUMNS]): i for i in range(len(designs))}
     out = cases.copy()
     val, cons = [], []
     for _, row in cases.iterrows():
-        k = (*tuple(row[_DESIGN_COLUMNS]), row["position"], row["quantity"])
-        vq, vc = values[k]
+        rms_p, rms_c = by_design[design_index[tuple(row[_DESIGN_COLUMNS])]]
+        vq = _table_value(rms_p, row["position"], row["quantity"], standard_gravity)
+        vc = _table_value(rms_c, row["position"], row["quantity"], standard_gravity)
         val.append(vq)
         cons.append(vc if not math.isclose(vq, vc, rel_tol=1e-12, abs_tol=0.0) else np.nan)
     out["value"] = val
     out["value_consistent"] = cons
     return out
+
+
+def _table_value(rms: xr.Dataset, position: str, quantity: str, standard_gravity: float) -> float:
+    """A table cell from an RMS result: ``acc_rms_g`` at a point, ``gap_rms_m`` at a suspension
+    (``center`` of a one-dimensional car is its only suspension)."""
+    if quantity == "acc_rms_g":
+        return float(select_location(rms, "acceleration", position)) / standard_gravity
+    if quantity == "gap_rms_m":
+        return float(select_location(rms, "gap", "s1" if position == "center" else position))
+    raise GuidewayValueError("quantity", quantity, "must be 'acc_rms_g' or 'gap_rms_m'")
 
 
 def table_1_1(

@@ -27,7 +27,7 @@ from guideway.studies.reference import (
     geometry_for,
     load_published,
     printed_unit,
-    random_table,
+    response_table,
 )
 from tests.conftest import SHARED_REFERENCE
 
@@ -61,7 +61,7 @@ def _key(row: pd.Series) -> tuple[str, ...]:
 @pytest.fixture(scope="module", params=["3.1", "3.3"])
 def compared(request: pytest.FixtureRequest) -> pd.DataFrame:
     table = request.param
-    df = compare_with_published(random_table(table), table)
+    df = compare_with_published(response_table(table), table)
     return df[df["published"].notna()]
 
 
@@ -128,7 +128,7 @@ def test_known_discrepancies_are_confirmed_by_independent_quadrature():
     pts = [0.5, 0.7, 0.734, 0.76, 1.0, 2.7]
     acc_rms = math.sqrt(quad(acc, 0.1, 80, points=pts, limit=500, epsrel=1e-10)[0]) / G
     gap_rms = math.sqrt(quad(gap, 0.1, 80, points=pts, limit=500, epsrel=1e-10)[0])
-    df = random_table("3.1")
+    df = response_table("3.1")
     sel = df[(df.model == "II") & (df.zeta_s == "0.1") & (df.f_s_hz == "1") & (df.f_u_hz == "1")]
     computed = dict(zip(sel["quantity"], sel["value"], strict=True))
     assert computed["acc_rms_g"] == pytest.approx(acc_rms, rel=1e-7)
@@ -140,7 +140,7 @@ def test_known_discrepancies_are_confirmed_by_independent_quadrature():
 def test_model_i_output_quirk_is_what_the_table_printed():
     """Rows marked output-quirk reproduce only with the compatibility switch; the
     consistent value differs (MODEL.md §3)."""
-    df = compare_with_published(random_table("3.3"), "3.3")
+    df = compare_with_published(response_table("3.3"), "3.3")
     published = load_published("3.3")
     assert published is not None
     quirk_keys = {
@@ -166,7 +166,7 @@ def test_table_3_3_model_iv_rows_use_the_1_25x_vehicle():
     assert geometry_for("3.3", SuspensionModel.IV, 2) is NMI92_TABLE_3_3_MODEL_IV
     assert geometry_for("3.3", SuspensionModel.II, 2) is NMI92_TWO_SUSPENSION
     assert geometry_for("4.1", SuspensionModel.IV, 2) is NMI92_TWO_SUSPENSION
-    df = random_table("3.3")
+    df = response_table("3.3")
     iv = df[df.model == "IV"]
     assert len(iv) == 52
     assert np.isfinite(iv["value"]).all()

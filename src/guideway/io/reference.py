@@ -8,13 +8,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from guideway.studies.reference import KEY_COLUMNS, ReferenceStudyResult
+from guideway.studies.reference import ReferenceStudyResult
 
 __all__ = ["write_reference_study"]
 
 
+_RESULT_COLUMNS = ("value", "value_consistent", "published", "relative_error", "within_printed_digit")
+
+
 def _table_file(df: pd.DataFrame) -> pd.DataFrame:
-    cols = [c for c in KEY_COLUMNS if c in df.columns]
+    """The OUTPUTS.md file: the case file's key columns in order, then the values."""
+    cols = [c for c in df.columns if c not in _RESULT_COLUMNS]
     out = df[cols].copy()
     out["value"] = df["value"].astype(float)
     out["value_consistent"] = df["value_consistent"]

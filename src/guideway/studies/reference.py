@@ -27,29 +27,38 @@ from guideway.errors import GuidewayValueError
 from guideway.models.parameter_sets import (
     NMI92_GEOMETRIES,
     NMI92_ROUGHNESS,
+    NMI92_SIX_SUSPENSION,
     NMI92_SPEED_M_PER_S,
     NMI92_STANDARD_GRAVITY,
     NMI92_TABLE_3_3_MODEL_IV,
     PH_TABLE_1,
     CarGeometry,
 )
+from guideway.models.span_profiles import CamberProfile, PeriodicProfile, RampProfile, StepProfile
 from guideway.models.suspension import SuspensionDesign, SuspensionModel
+from guideway.models.vehicle import Car
 from guideway.solvers.modal import modal_analysis
+from guideway.solvers.periodic import PeriodicSteadyStateSolver
 from guideway.solvers.random import RandomResponseSolver
 from guideway.solvers.results import select_location
 from guideway.studies.families import third_octave_spectra, tradeoff_family
+from guideway.studies.tolerance import tolerable_amplitude
 
 __all__ = [
     "KEY_COLUMNS",
+    "PERIODIC_TABLES",
     "RANDOM_TABLES",
+    "TOLERANCE_TABLES",
     "ReferenceStudyResult",
     "compare_with_published",
     "design_from_row",
     "load_cases",
     "load_published",
     "ph_cg_offset",
+    "response_table",
     "run_reference_study",
     "table_1_1",
+    "tolerance_table",
 ]
 
 KEY_COLUMNS = [
@@ -57,10 +66,26 @@ KEY_COLUMNS = [
     "f_s_hz", "f_u_hz", "input", "position", "quantity",
 ]  # fmt: skip
 RANDOM_TABLES = ("3.1", "3.2", "3.3", "3.4")
+PERIODIC_TABLES = ("4.1", "4.2", "4.4", "4.5", "4.7", "4.8")
+TOLERANCE_TABLES = {"4.3": "step", "4.6": "ramp", "4.9": "camber"}
+#: tables whose Model I point accelerations were printed with the output quirk (MODEL.md §3)
+QUIRK_TABLES = ("3.3", "3.4")
+#: the study's span-periodic inputs (MODEL.md §4.2): 25 m spans, 1 cm, 1e-3, 1 cm
+STUDY_PROFILES: dict[str, PeriodicProfile] = {
+    "step": StepProfile(span_length_m=25.0, step_height_m=0.01),
+    "ramp": RampProfile(span_length_m=25.0, slope=1e-3),
+    "camber": CamberProfile(span_length_m=25.0, camber_m=0.01),
+}
+#: amplitude unit of Tables 4.3/4.6/4.9 per input: (quantity, SI -> table unit)
+_TOLERANCE_UNITS = {
+    "step": ("amplitude_cm", 100.0),
+    "ramp": ("slope_1e-3", 1000.0),
+    "camber": ("amplitude_cm", 100.0),
+}
 #: tables and files this version of the study computes
-AVAILABLE = ("1.1", "ph", *RANDOM_TABLES)
+AVAILABLE = ("1.1", "ph", *RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES)
 #: tables of the publication that later versions add (span-periodic inputs, flexible guideway)
-PLANNED = ("4.1", "4.2", "4.3", "4.4", "4.5", "4.6", "4.7", "4.8", "4.9", "5.1", "5.2", "5.3")
+PLANNED = ("5.1", "5.2", "5.3")
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -129,58 +154,125 @@ _DESIGN_COLUMNS = [
 ]
 
 
-def random_table(
+def _rms_batch(table: str, input_name: str, batch: list[Car], *, quirk: bool) -> xr.Dataset:
+    """RMS results (``design`` dim) of a batch of cars for one table's input."""
+    if input_name == "random":
+        return (
+            RandomResponseSolver(model_i_pitch_quirk=quirk)
+            .solve(batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS)
+            .rms
+        )
+    try:
+        profile = STUDY_PROFILES[input_name]
+    except KeyError:
+        raise GuidewayValueError(
+            "input", input_name, f"must be 'random' or one of {sorted(STUDY_PROFILES)}"
+        ) from None
+    return (
+        PeriodicSteadyStateSolver(model_i_pitch_quirk=quirk)
+        .solve(batch, profile=profile, speed_m_per_s=NMI92_SPEED_M_PER_S)
+        .rms
+    )
+
+
+def response_table(
     table: str,
     *,
     standard_gravity: float = NMI92_STANDARD_GRAVITY,
     progress: ProgressCallback | None = None,
 ) -> pd.DataFrame:
-    """Recompute a random-roughness table (3.1-3.4): one row per case row.
+    """Recompute a response table (3.1-3.4 random roughness, 4.1/4.2/4.4/4.5/4.7/4.8
+    span-periodic steps, ramps, camber): one row per case row.
 
     Columns: the key columns, ``value`` (publication conventions), ``value_consistent``
     (the physically consistent value where it differs, else NaN).
     """
     cases = load_cases(table)
-    designs = cases[_DESIGN_COLUMNS].drop_duplicates().reset_index(drop=True)
-    groups: dict[tuple[str, int, bool], list[int]] = {}
+    columns = [*_DESIGN_COLUMNS, "input"]
+    designs = cases[columns].drop_duplicates().reset_index(drop=True)
+    groups: dict[tuple[str, int, bool, str], list[int]] = {}
     cars = []
     for i in range(len(designs)):
         row = designs.iloc[i]
         design = design_from_row(row)
         geometry = geometry_for(table, design.model, int(row["n_suspensions"]))
         cars.append(geometry.car(design))
-        groups.setdefault(
-            (geometry.name, int(row["n_suspensions"]), design.model.has_magnet_module), []
-        ).append(i)
+        key = (
+            geometry.name,
+            int(row["n_suspensions"]),
+            design.model.has_magnet_module,
+            row["input"],
+        )
+        groups.setdefault(key, []).append(i)
     done = 0
     by_design: dict[int, tuple[xr.Dataset, xr.Dataset]] = {}  # (publication, consistent)
-    for (_, n_suspensions, has_module), idx in groups.items():
+    for (_, n_suspensions, has_module, input_name), idx in groups.items():
         batch = [cars[i] for i in idx]
-        consistent = RandomResponseSolver().solve(
-            batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
-        )
-        # the output quirk touches only Model I cars with pitch (MODEL.md §3)
+        consistent = _rms_batch(table, input_name, batch, quirk=False)
+        # the output quirk touches only Model I cars with pitch in Tables 3.3/3.4 (MODEL.md §3)
         publication = consistent
-        if not has_module and n_suspensions > 1:
-            publication = RandomResponseSolver(model_i_pitch_quirk=True).solve(
-                batch, speed_m_per_s=NMI92_SPEED_M_PER_S, roughness=NMI92_ROUGHNESS
-            )
+        if table in QUIRK_TABLES and not has_module and n_suspensions > 1:
+            publication = _rms_batch(table, input_name, batch, quirk=True)
         for j, i in enumerate(idx):
-            by_design[i] = (publication.rms.isel(design=j), consistent.rms.isel(design=j))
+            by_design[i] = (publication.isel(design=j), consistent.isel(design=j))
         done += len(idx)
         if progress:
             progress(f"Table {table}", done, len(designs))
-    design_index = {tuple(designs.loc[i, _DESIGN_COLUMNS]): i for i in range(len(designs))}
+    design_index = {tuple(designs.loc[i, columns]): i for i in range(len(designs))}
     out = cases.copy()
     val, cons = [], []
     for _, row in cases.iterrows():
-        rms_p, rms_c = by_design[design_index[tuple(row[_DESIGN_COLUMNS])]]
+        rms_p, rms_c = by_design[design_index[tuple(row[columns])]]
         vq = _table_value(rms_p, row["position"], row["quantity"], standard_gravity)
         vc = _table_value(rms_c, row["position"], row["quantity"], standard_gravity)
         val.append(vq)
         cons.append(vc if not math.isclose(vq, vc, rel_tol=1e-12, abs_tol=0.0) else np.nan)
     out["value"] = val
     out["value_consistent"] = cons
+    return out
+
+
+def tolerance_table(
+    table: str,
+    *,
+    standard_gravity: float = NMI92_STANDARD_GRAVITY,
+    acc_limit_g: float = 0.04,
+    progress: ProgressCallback | None = None,
+) -> pd.DataFrame:
+    """[NMI92 Tables 4.3, 4.6, 4.9]: the disturbance that brings the largest RMS acceleration
+    along the six-suspension car to ``acc_limit_g``, and the largest RMS gap then.
+
+    Design rows a-d are those of Tables 4.2/4.5/4.8 (mass ratio 0.25, six suspensions).
+    """
+    input_name = TOLERANCE_TABLES[table]
+    cases = load_cases(table)
+    columns = ["model", "design", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz"]
+    designs = cases[columns].drop_duplicates().reset_index(drop=True)
+    results: dict[tuple[str, ...], dict[str, float]] = {}
+    for i in range(len(designs)):
+        row = designs.iloc[i].copy()
+        model = SuspensionModel.parse(row["model"])
+        row["mass_ratio"] = "0.25" if model.has_magnet_module else ""
+        car = NMI92_SIX_SUSPENSION.car(design_from_row(row))
+        tol = tolerable_amplitude(
+            car,
+            profile=STUDY_PROFILES[input_name],
+            speed_m_per_s=NMI92_SPEED_M_PER_S,
+            acc_limit_g=acc_limit_g,
+            standard_gravity=standard_gravity,
+        ).iloc[0]
+        amp_quantity, amp_scale = _TOLERANCE_UNITS[input_name]
+        results[tuple(str(v) for v in designs.iloc[i][columns])] = {
+            amp_quantity: float(tol["amplitude"]) * amp_scale,
+            "gap_rms_cm": float(tol["gap_rms_m"]) * 100.0,
+        }
+        if progress:
+            progress(f"Table {table}", i + 1, len(designs))
+    out = cases.copy()
+    out["value"] = [
+        results[tuple(str(v) for v in r[columns])][r["quantity"]] for _, r in cases.iterrows()
+    ]
+    out["value_consistent"] = np.nan
     return out
 
 
@@ -267,9 +359,10 @@ def compare_with_published(computed: pd.DataFrame, table: str) -> pd.DataFrame:
     out["within_printed_digit"] = pd.array([pd.NA] * len(out), dtype="boolean")
     if published is None:
         return out
-    lookup = {tuple(r[KEY_COLUMNS]): r["value"] for _, r in published.iterrows()}
+    keys = [c for c in published.columns if c not in ("value", "note")]
+    lookup = {tuple(r[keys]): r["value"] for _, r in published.iterrows()}
     for i, row in out.iterrows():
-        printed = lookup.get(tuple(row[KEY_COLUMNS]))
+        printed = lookup.get(tuple(row[keys]))
         if printed is None:
             continue
         p = float(printed)
@@ -324,7 +417,7 @@ class ReferenceStudyResult:
 def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
     """Tables named by ``--only`` (``"3.1,3.3"``), checked against what the study knows."""
     if only is None:
-        return (*RANDOM_TABLES, *PLANNED)
+        return (*RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, *PLANNED)
     items = [s.strip() for s in (only.split(",") if isinstance(only, str) else only) if s.strip()]
     known = set(AVAILABLE) | set(PLANNED)
     for item in items:
@@ -347,9 +440,13 @@ def run_reference_study(
     tables: dict[str, pd.DataFrame] = {}
     skipped = []
     for t in wanted:
-        if t in RANDOM_TABLES:
+        if t in RANDOM_TABLES or t in PERIODIC_TABLES:
             tables[t] = compare_with_published(
-                random_table(t, standard_gravity=standard_gravity, progress=progress), t
+                response_table(t, standard_gravity=standard_gravity, progress=progress), t
+            )
+        elif t in TOLERANCE_TABLES:
+            tables[t] = compare_with_published(
+                tolerance_table(t, standard_gravity=standard_gravity, progress=progress), t
             )
         elif t in PLANNED:
             skipped.append(t)

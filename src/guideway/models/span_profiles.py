@@ -1,0 +1,323 @@
+"""Span-periodic guideway geometry [NMI92 §4, Fig. 2.4; MODEL.md §4.2].
+
+Elevated guideways are built from spans of length ``L_s`` between piers at ``x = k L_s``;
+construction leaves a periodic geometry. Each profile here is exactly periodic with period
+``period_m`` and gives
+
+* ``elevation(x)`` — ``z_g(x)`` [m];
+* ``fourier(k)`` — the exact complex Fourier coefficients ``c_k`` of
+  ``z_g(x) = sum_k c_k exp(j 2 pi k x / P)`` (two-sided, ``c_-k = conj(c_k)``);
+* ``jumps()`` — positions in ``[0, P)`` and sizes of the discontinuities of ``z_g`` (a
+  relative damper transmits an impulse there; see :mod:`guideway.solvers.periodic`).
+
+Profiles (default parameters = the study's: ``L_s = 25 m``, ``h = 1 cm``, ``s = 1e-3``):
+
+* :class:`StepProfile` — span misalignment: span ``i`` of a repeating pattern sits at
+  ``pattern[i] h``; default ``(+1/2, -1/2)``, the square wave of period ``2 L_s`` with a jump
+  of ``h`` at every pier.
+* :class:`RampProfile` — pier misalignment: pier ``i`` at ``pattern[i] s L_s`` and straight
+  spans between; default ``(+1/2, -1/2)``, the triangle wave of slope ``+-s``.
+* :class:`CamberProfile` — the same arch on every span: ``4 h xi (1 - xi)`` (parabolic) or
+  ``h sin(pi xi)`` (sine), ``xi = (x mod L_s)/L_s``.
+* :class:`CompositeProfile` — a superposition (:func:`superpose`), period the least common
+  multiple of the parts' periods.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from fractions import Fraction
+from typing import Literal, Protocol, runtime_checkable
+
+import numpy as np
+import numpy.typing as npt
+
+from guideway.errors import GuidewayValueError, check_finite, check_positive
+
+__all__ = [
+    "CamberProfile",
+    "CompositeProfile",
+    "PeriodicProfile",
+    "RampProfile",
+    "StepProfile",
+    "superpose",
+]
+
+FloatArray = npt.NDArray[np.float64]
+ComplexArray = npt.NDArray[np.complex128]
+
+
+@runtime_checkable
+class PeriodicProfile(Protocol):
+    """What every span-periodic profile provides."""
+
+    @property
+    def period_m(self) -> float: ...
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray: ...
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray: ...
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]: ...
+
+    def scaled(self, factor: float) -> PeriodicProfile: ...
+
+
+def _pattern(field: str, values: Sequence[float]) -> tuple[float, ...]:
+    out = tuple(check_finite(field, v) for v in values)
+    if not out:
+        raise GuidewayValueError(field, values, "needs at least one entry")
+    return out
+
+
+def _amplitude(field: str, value: float) -> float:
+    v = check_finite(field, value)
+    if v == 0.0:
+        raise GuidewayValueError(field, value, "must be non-zero (use no profile instead)")
+    return v
+
+
+def _piecewise_constant_fourier(
+    levels: Sequence[float], span: float, k: npt.NDArray[np.int64]
+) -> ComplexArray:
+    """Coefficients of a function equal to ``levels[i]`` on span ``i`` (period ``n span``)."""
+    n = len(levels)
+    kk = np.asarray(k, dtype=float)
+    out = np.zeros(kk.shape, dtype=complex)
+    zero = kk == 0
+    out[zero] = np.mean(levels)
+    kz = kk[~zero]
+    theta = 2.0 * np.pi * kz / n  # phase advance per span
+    # (1/n) sum_i levels_i int_0^1 exp(-j theta (i + u)) du
+    per_span = (1.0 - np.exp(-1j * theta)) / (1j * theta)
+    phases = np.exp(-1j * np.outer(kz, 2.0 * np.pi * np.arange(n) / n))
+    out[~zero] = per_span * (phases @ np.asarray(levels, dtype=float)) / n
+    return out
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class StepProfile:
+    """Span misalignment: span ``i`` (of a repeating pattern) at ``pattern[i] * step_height_m``.
+
+    The default pattern ``(0.5, -0.5)`` gives successive spans at ``+h/2`` and ``-h/2``
+    [NMI92 §4]: a square wave of period ``2 L_s``, a jump of ``h`` at every pier, span 1
+    on ``[0, L_s)``.
+    """
+
+    span_length_m: float = 25.0
+    step_height_m: float = 0.01
+    pattern: tuple[float, ...] = (0.5, -0.5)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
+        )
+        object.__setattr__(self, "step_height_m", _amplitude("step_height_m", self.step_height_m))
+        object.__setattr__(self, "pattern", _pattern("pattern", self.pattern))
+
+    @property
+    def period_m(self) -> float:
+        return self.span_length_m * len(self.pattern)
+
+    @property
+    def amplitude(self) -> float:
+        return self.step_height_m
+
+    def scaled(self, factor: float) -> StepProfile:
+        return dataclasses.replace(self, step_height_m=self.step_height_m * factor)
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        span = np.floor(x / self.span_length_m).astype(int) % len(self.pattern)
+        return np.asarray(self.pattern, dtype=float)[span] * self.step_height_m
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray:
+        levels = [p * self.step_height_m for p in self.pattern]
+        return _piecewise_constant_fourier(levels, self.span_length_m, np.asarray(k))
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]:
+        levels = np.asarray(self.pattern) * self.step_height_m
+        sizes = levels - np.roll(levels, 1)  # jump at the start of each span
+        where = np.arange(len(levels)) * self.span_length_m
+        keep = sizes != 0.0
+        return where[keep], sizes[keep]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class RampProfile:
+    """Pier misalignment: pier ``i`` (of a repeating pattern) at ``pattern[i] * slope * L_s``,
+    straight spans between.
+
+    The default ``(0.5, -0.5)`` gives piers alternately high and low, a triangle wave of
+    period ``2 L_s`` with slope ``+-slope`` on successive spans [NMI92 §4].
+    """
+
+    span_length_m: float = 25.0
+    slope: float = 1e-3
+    pattern: tuple[float, ...] = (0.5, -0.5)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
+        )
+        object.__setattr__(self, "slope", _amplitude("slope", self.slope))
+        object.__setattr__(self, "pattern", _pattern("pattern", self.pattern))
+
+    @property
+    def period_m(self) -> float:
+        return self.span_length_m * len(self.pattern)
+
+    @property
+    def amplitude(self) -> float:
+        return self.slope
+
+    def scaled(self, factor: float) -> RampProfile:
+        return dataclasses.replace(self, slope=self.slope * factor)
+
+    def _piers(self) -> FloatArray:
+        return np.asarray(self.pattern, dtype=float) * self.slope * self.span_length_m
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        piers = self._piers()
+        n = len(piers)
+        u = x / self.span_length_m
+        i = np.floor(u).astype(int)
+        frac = u - i
+        a = piers[i % n]
+        b = piers[(i + 1) % n]
+        return np.asarray(a + (b - a) * frac, dtype=float)
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray:
+        kk = np.asarray(k)
+        piers = self._piers()
+        slopes = (np.roll(piers, -1) - piers) / self.span_length_m
+        d = _piecewise_constant_fourier(list(slopes), self.span_length_m, kk)  # of z'
+        out = np.zeros(np.shape(kk), dtype=complex)
+        nz = kk != 0
+        out[nz] = d[nz] / (1j * 2.0 * np.pi * kk[nz] / self.period_m)
+        out[~nz] = 0.5 * (piers + np.roll(piers, -1)).mean()  # mean of straight spans
+        return out
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]:
+        return np.zeros(0), np.zeros(0)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class CamberProfile:
+    """Thermal or creep camber: the same arch of height ``camber_m`` on every span.
+
+    ``shape="parabolic"``: ``z = 4 h xi (1 - xi)``; ``shape="sine"``: ``z = h sin(pi xi)``;
+    ``xi = (x mod L_s)/L_s`` [NMI92 §4]. Period ``L_s``.
+    """
+
+    span_length_m: float = 25.0
+    camber_m: float = 0.01
+    shape: Literal["parabolic", "sine"] = "parabolic"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
+        )
+        object.__setattr__(self, "camber_m", _amplitude("camber_m", self.camber_m))
+        if self.shape not in ("parabolic", "sine"):
+            raise GuidewayValueError("shape", self.shape, "must be 'parabolic' or 'sine'")
+
+    @property
+    def period_m(self) -> float:
+        return self.span_length_m
+
+    @property
+    def amplitude(self) -> float:
+        return self.camber_m
+
+    def scaled(self, factor: float) -> CamberProfile:
+        return dataclasses.replace(self, camber_m=self.camber_m * factor)
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
+        xi = np.mod(np.asarray(x_m, dtype=float), self.span_length_m) / self.span_length_m
+        if self.shape == "parabolic":
+            return 4.0 * self.camber_m * xi * (1.0 - xi)
+        return np.asarray(self.camber_m * np.sin(np.pi * xi), dtype=float)
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray:
+        kk = np.asarray(k, dtype=float)
+        h = self.camber_m
+        if self.shape == "parabolic":
+            # 4 xi (1 - xi) = 2/3 - sum_k 4/(pi^2 k^2) cos(2 pi k xi)
+            with np.errstate(divide="ignore"):
+                out = np.where(kk == 0, 2.0 * h / 3.0, -2.0 * h / (np.pi**2 * kk**2))
+        else:
+            # sin(pi xi) on [0, 1): c_k = 2 / (pi (1 - 4 k^2))
+            out = 2.0 * h / (np.pi * (1.0 - 4.0 * kk**2))
+        return np.asarray(out, dtype=complex)
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]:
+        return np.zeros(0), np.zeros(0)
+
+
+def _common_period(periods: Sequence[float]) -> float:
+    base = periods[0]
+    ratios = [Fraction(p / base).limit_denominator(1000) for p in periods]
+    for p, r in zip(periods, ratios, strict=True):
+        if not math.isclose(float(r) * base, p, rel_tol=1e-9):
+            raise GuidewayValueError(
+                "profiles", periods, "periods must be commensurate (ratios of small integers)"
+            )
+    lcm_num = math.lcm(*(r.numerator for r in ratios))
+    gcd_den = math.gcd(*(r.denominator for r in ratios))
+    return base * lcm_num / gcd_den
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class CompositeProfile:
+    """The sum of span-periodic profiles (exact superposition)."""
+
+    parts: tuple[PeriodicProfile, ...]
+
+    def __post_init__(self) -> None:
+        if not self.parts:
+            raise GuidewayValueError("profiles", (), "needs at least one profile")
+        for i, p in enumerate(self.parts):
+            if not isinstance(p, PeriodicProfile):
+                raise GuidewayValueError(f"profiles[{i}]", p, "must be a span-periodic profile")
+
+    @property
+    def period_m(self) -> float:
+        return _common_period([p.period_m for p in self.parts])
+
+    def scaled(self, factor: float) -> CompositeProfile:
+        return CompositeProfile(tuple(p.scaled(factor) for p in self.parts))
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
+        return np.asarray(sum(p.elevation(x_m) for p in self.parts), dtype=float)
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray:
+        kk = np.asarray(k)
+        period = self.period_m
+        out = np.zeros(np.shape(kk), dtype=complex)
+        for p in self.parts:
+            ratio = round(period / p.period_m)
+            hit = kk % ratio == 0
+            out[hit] += p.fourier(kk[hit] // ratio)
+        return out
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]:
+        period = self.period_m
+        xs, sizes = [], []
+        for p in self.parts:
+            x, s = p.jumps()
+            reps = round(period / p.period_m)
+            for r in range(reps):
+                xs.append(x + r * p.period_m)
+                sizes.append(s)
+        if not xs:
+            return np.zeros(0), np.zeros(0)
+        return np.concatenate(xs), np.concatenate(sizes)
+
+
+def superpose(*profiles: PeriodicProfile) -> CompositeProfile:
+    """The sum of span-periodic profiles."""
+    return CompositeProfile(tuple(profiles))

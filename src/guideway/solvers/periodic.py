@@ -1,0 +1,255 @@
+"""Periodic steady state on a span-periodic guideway: exact harmonic sum.
+
+A profile of period ``P`` (:mod:`guideway.models.span_profiles`) passed at speed ``v > 0``
+is a periodic input of period ``T = P/v``; suspension ``i`` at train position ``X_i`` sees
+``u_i(t) = sum_k c_k exp(j w_k X_i/v) exp(j w_k t)``, ``w_k = 2 pi k v/P``. Every output of
+the model of :mod:`guideway.models.equations` is then ::
+
+    y(t) = sum_k Y_k exp(j w_k t),   Y_k = c_k H_y(j w_k)
+
+with ``H_y`` the frequency response of :mod:`guideway.solvers.frequency` (delays and pads
+included), and its mean square over a period is ``|Y_0|^2 + 2 sum_{k>=1} |Y_k|^2``.
+
+Steps and impulses
+------------------
+At a height step ``Delta`` the guideway velocity contains ``Delta delta(t - t_j)``; a relative
+damper (``B_s`` of Model I, ``B_u`` of Models III/IV) passes it on as an impulse, so the body
+(or module) acceleration contains a Dirac term ``G Delta delta(t - t_j)`` with
+``G = Y_a M^-1 C_g``. Following the study (MODEL.md §4.2), the **reported accelerations
+exclude that Dirac part** -- as a time integration would -- while the dynamics (the velocity
+jump it causes) and hence every gap and the regular part of the acceleration keep it:
+``Y_k^reg = Y_k - G (v d_k) exp(j w_k X_i / v)`` with ``d_k`` the Fourier coefficients of
+the jump train. Finite pads smooth a step, so they carry no impulse.
+
+Convergence
+-----------
+The harmonic count is doubled (from ``initial_harmonics``) until every mean square,
+corrected for the tail ``sum_{k>K} |Y_k|^2 ~ C/K`` (``C`` the mean of ``k^2 |Y_k|^2`` over the
+last octave of harmonics, the decay of a response with jumps), changes by less than ``rtol``
+between doublings. A run that does not converge within ``max_harmonics`` raises
+:class:`~guideway.errors.SolverError`.
+
+Time histories over one period are the inverse FFT of the (regular) coefficients with
+Lanczos sigma factors, which suppress the Gibbs overshoot at jumps of the acceleration;
+peak values are taken from them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, SolverError, check_positive
+from guideway.models.equations import LinearModel, assemble
+from guideway.models.span_profiles import PeriodicProfile
+from guideway.models.vehicle import Car, Train
+from guideway.solvers.frequency import frequency_response_array
+from guideway.solvers.random import system_poles
+from guideway.solvers.results import outputs_to_dataset
+
+__all__ = ["PeriodicResponse", "PeriodicSteadyStateSolver", "impulse_gain"]
+
+ComplexArray = npt.NDArray[np.complex128]
+FloatArray = npt.NDArray[np.float64]
+
+
+def impulse_gain(model: LinearModel) -> FloatArray:
+    """``G = Y_a M^-1 C_g + W_v`` (B, p, m): the Dirac weight in each output per unit step
+    of each input (point contacts)."""
+    minv_cg = np.linalg.solve(model.mass, model.input_damping)
+    return np.asarray(model.y_a @ minv_cg + model.w_v[None], dtype=float)
+
+
+def harmonic_coefficients(
+    model: LinearModel,
+    profile: PeriodicProfile,
+    speed: float,
+    k: npt.NDArray[np.int64],
+    *,
+    exclude_impulse: bool,
+) -> ComplexArray:
+    """``Y_k`` (B, len(k), p) of every output, the impulse part removed if asked."""
+    period = profile.period_m
+    f = k * speed / period
+    h = frequency_response_array(model, f, speed)
+    y = profile.fourier(k)[None, :, None] * h
+    if exclude_impulse:
+        x_jump, size = profile.jumps()
+        if size.size:
+            d = (np.exp(-2j * np.pi * np.outer(k, x_jump) / period) @ size) / period  # (K,)
+            omega = 2.0 * np.pi * f
+            point = model.pad_lengths_m == 0.0
+            delay = np.exp(1j * omega[:, None] * model.input_positions_m[None, :] / speed)
+            delay = delay * point[None, :]
+            impulses = (speed * d)[:, None] * delay  # (K, m): Dirac coefficients of u_i'
+            y = y - np.einsum("bpm,km->bkp", impulse_gain(model), impulses)
+    return np.asarray(y, dtype=complex)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PeriodicResponse:
+    """Periodic steady state of a vehicle (or batch) on a span-periodic profile.
+
+    Attributes
+    ----------
+    rms
+        RMS over one period of every output (Dataset; ``design`` dim for a batch).
+    n_harmonics
+        Harmonics used (the converged count).
+    coefficients
+        ``Y_k`` for ``k = 0..n_harmonics`` (B, K+1, p), impulses excluded as configured.
+    """
+
+    model: LinearModel
+    profile: PeriodicProfile
+    speed_m_per_s: float
+    rms: xr.Dataset
+    coefficients: ComplexArray
+    n_harmonics: int
+    single: bool
+
+    @property
+    def period_s(self) -> float:
+        return self.profile.period_m / self.speed_m_per_s
+
+    def time_history(self, n_samples: int | None = None) -> xr.Dataset:
+        """Every output over one period (dim ``time`` [s], coordinate ``x_m`` = ``v t``)."""
+        k_max = self.coefficients.shape[1] - 1
+        n = n_samples or max(2 * k_max, 64)
+        if n < 2 * k_max:
+            raise GuidewayValueError(
+                "n_samples", n_samples, f"must be >= {2 * k_max} (2 x harmonics)"
+            )
+        kk = np.arange(k_max + 1)
+        sigma = np.sinc(kk / (k_max + 1))  # Lanczos factors against Gibbs overshoot
+        spec = self.coefficients * sigma[None, :, None]
+        full = np.zeros((spec.shape[0], n // 2 + 1, spec.shape[2]), dtype=complex)
+        full[:, : k_max + 1] = spec
+        y = np.fft.irfft(full * n, n=n, axis=1)
+        t = np.arange(n) * self.period_s / n
+        return outputs_to_dataset(
+            y,
+            self.model,
+            leading_dims=("design", "time"),
+            leading_coords={
+                "time": ("time", t, {"units": "s"}),
+                "x_m": ("time", t * self.speed_m_per_s),
+            },
+            squeeze_design=self.single,
+            attrs=self.rms.attrs,
+        )
+
+    def peak(self) -> xr.Dataset:
+        """Largest ``|y(t)|`` over a period of every output (from :meth:`time_history`)."""
+        return abs(self.time_history()).max("time")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class PeriodicSteadyStateSolver:
+    """Exact periodic steady state by a converged harmonic sum (see the module docstring).
+
+    Parameters
+    ----------
+    rtol
+        Convergence criterion on every mean square between harmonic doublings.
+    initial_harmonics, max_harmonics
+        First and largest harmonic count.
+    exclude_impulse
+        Remove the Dirac part a relative damper transmits at a step from the reported
+        accelerations (the study's convention); True by default.
+    points_m, model_i_pitch_quirk
+        As for :class:`~guideway.solvers.random.RandomResponseSolver`.
+    """
+
+    rtol: float = 1e-6
+    initial_harmonics: int = 256
+    max_harmonics: int = 2**17
+    exclude_impulse: bool = True
+    points_m: tuple[float, ...] = ()
+    model_i_pitch_quirk: bool = False
+
+    def __post_init__(self) -> None:
+        check_positive("rtol", self.rtol)
+        if self.initial_harmonics < 8 or self.max_harmonics < self.initial_harmonics:
+            raise GuidewayValueError(
+                "initial_harmonics", self.initial_harmonics, "needs 8 <= initial <= max_harmonics"
+            )
+
+    def solve(
+        self,
+        vehicle: Car | Train | Sequence[Car | Train],
+        *,
+        profile: PeriodicProfile,
+        speed_m_per_s: float,
+    ) -> PeriodicResponse:
+        """Steady state of the vehicle(s) on ``profile`` at ``speed_m_per_s`` (> 0)."""
+        if not isinstance(profile, PeriodicProfile):
+            raise GuidewayValueError("profile", profile, "must be a span-periodic profile")
+        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        single = isinstance(vehicle, Car | Train)
+        model = assemble(
+            vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
+        )
+        system_poles(model)  # refuse unstable or undamped vehicles up front
+        k_count = self.initial_harmonics
+        coeffs = harmonic_coefficients(
+            model, profile, speed, np.arange(k_count + 1), exclude_impulse=self.exclude_impulse
+        )
+        previous = _mean_square(coeffs)
+        while True:
+            k_new = np.arange(k_count + 1, 2 * k_count + 1)
+            more = harmonic_coefficients(
+                model, profile, speed, k_new, exclude_impulse=self.exclude_impulse
+            )
+            coeffs = np.concatenate([coeffs, more], axis=1)
+            k_count *= 2
+            current = _mean_square(coeffs)
+            scale = np.maximum(np.abs(current), 1e-300)
+            if np.all(np.abs(current - previous) <= self.rtol * scale):
+                break
+            if 2 * k_count > self.max_harmonics:
+                worst = float(np.max(np.abs(current - previous) / scale))
+                raise SolverError(
+                    f"harmonic sum not converged to rtol={self.rtol:g} with {k_count} harmonics "
+                    f"(last relative change {worst:.2g}); raise max_harmonics or rtol"
+                )
+            previous = current
+        rms = outputs_to_dataset(
+            np.sqrt(np.maximum(current, 0.0)),
+            model,
+            leading_dims=("design",),
+            squeeze_design=single,
+            attrs={
+                "speed_m_per_s": speed,
+                "period_m": profile.period_m,
+                "profile": type(profile).__name__,
+                "n_harmonics": k_count,
+                "quantity": "rms over one period",
+            },
+        )
+        return PeriodicResponse(
+            model=model,
+            profile=profile,
+            speed_m_per_s=speed,
+            rms=rms,
+            coefficients=coeffs,
+            n_harmonics=k_count,
+            single=single,
+        )
+
+
+def _mean_square(coeffs: ComplexArray) -> FloatArray:
+    """Mean square over a period, with the ``C/K`` tail estimate (B, p)."""
+    power = np.abs(coeffs) ** 2
+    k_max = coeffs.shape[1] - 1
+    partial = power[:, 0] + 2.0 * power[:, 1:].sum(axis=1)
+    k = np.arange(k_max + 1)
+    last = slice(k_max // 2 + 1, k_max + 1)
+    c_tail = (k[last] ** 2 * power[:, last].transpose(0, 2, 1)).mean(axis=2)
+    # sum_{k>K} 1/k^2 ~ 1/K - 1/(2K^2)
+    tail = 2.0 * c_tail * (1.0 / k_max - 0.5 / k_max**2)
+    return np.asarray(partial + tail, dtype=float)

@@ -13,7 +13,13 @@ from guideway.studies.reference import ReferenceStudyResult
 __all__ = ["write_reference_study"]
 
 
-_RESULT_COLUMNS = ("value", "value_consistent", "published", "relative_error", "within_printed_digit")
+_RESULT_COLUMNS = (
+    "value",
+    "value_consistent",
+    "published",
+    "relative_error",
+    "within_printed_digit",
+)
 
 
 def _table_file(df: pd.DataFrame) -> pd.DataFrame:

@@ -58,6 +58,8 @@ class PeriodicProfile(Protocol):
 
     def elevation(self, x_m: npt.ArrayLike) -> FloatArray: ...
 
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray: ...
+
     def fourier(self, k: npt.ArrayLike) -> ComplexArray: ...
 
     def jumps(self) -> tuple[FloatArray, FloatArray]: ...
@@ -133,6 +135,10 @@ class StepProfile:
         span = np.floor(x / self.span_length_m).astype(int) % len(self.pattern)
         return np.asarray(self.pattern, dtype=float)[span] * self.step_height_m
 
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        """``dz/dx`` away from the jumps (0)."""
+        return np.zeros(np.shape(x_m))
+
     def fourier(self, k: npt.ArrayLike) -> ComplexArray:
         levels = [p * self.step_height_m for p in self.pattern]
         return _piecewise_constant_fourier(levels, self.span_length_m, np.asarray(k))
@@ -190,6 +196,12 @@ class RampProfile:
         b = piers[(i + 1) % n]
         return np.asarray(a + (b - a) * frac, dtype=float)
 
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        piers = self._piers()
+        n = len(piers)
+        i = np.floor(np.asarray(x_m, dtype=float) / self.span_length_m).astype(int)
+        return np.asarray((piers[(i + 1) % n] - piers[i % n]) / self.span_length_m, dtype=float)
+
     def fourier(self, k: npt.ArrayLike) -> ComplexArray:
         kk = np.asarray(k)
         piers = self._piers()
@@ -242,6 +254,14 @@ class CamberProfile:
             return 4.0 * self.camber_m * xi * (1.0 - xi)
         return np.asarray(self.camber_m * np.sin(np.pi * xi), dtype=float)
 
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        xi = np.mod(np.asarray(x_m, dtype=float), self.span_length_m) / self.span_length_m
+        if self.shape == "parabolic":
+            return 4.0 * self.camber_m * (1.0 - 2.0 * xi) / self.span_length_m
+        return np.asarray(
+            self.camber_m * np.pi * np.cos(np.pi * xi) / self.span_length_m, dtype=float
+        )
+
     def fourier(self, k: npt.ArrayLike) -> ComplexArray:
         kk = np.asarray(k, dtype=float)
         h = self.camber_m
@@ -293,6 +313,9 @@ class CompositeProfile:
 
     def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
         return np.asarray(sum(p.elevation(x_m) for p in self.parts), dtype=float)
+
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        return np.asarray(sum(p.gradient(x_m) for p in self.parts), dtype=float)
 
     def fourier(self, k: npt.ArrayLike) -> ComplexArray:
         kk = np.asarray(k)

@@ -1,0 +1,222 @@
+"""Time-domain solver for rigid guideways: exact discretisation of the linear model.
+
+For any profile ``z_g(x)`` (span-periodic, measured, or a sum), the model
+``M q'' + C q' + K q = K_g u + C_g u'`` is written without the input derivative, in the
+states ``q`` and ``p = M q' - C_g u`` (the momentum less the damper's share of the input)::
+
+    q' = M^-1 p + M^-1 C_g u
+    p' = -K q - C M^-1 p + (K_g - C M^-1 C_g) u
+
+``p`` is continuous across a step of ``u``; the jump of ``q'`` that the damper's impulse
+causes is the ``M^-1 C_g u`` term. Between samples the inputs are taken linear (first-order
+hold) and the state equation is integrated **exactly** with the matrix exponential of the
+augmented system ``[[A, B, 0], [0, 0, I], [0, 0, 0]]``; with each input sampled at its left
+and right limits, piecewise-linear inputs whose breakpoints fall on samples are reproduced
+exactly. Accelerations are the regular part (the Dirac of an impulse excluded, as in
+:mod:`guideway.solvers.periodic`): ``q''_reg = M^-1 (-C q' - K q + K_g u + C_g u'_reg)``
+with ``u'_reg = v dz_g/dx`` the input rate away from jumps (from the profile's ``gradient``;
+over a pad, ``v (z(x + L_p/2) - z(x - L_p/2)) / L_p`` exactly).
+
+The vehicle starts at rest in static equilibrium on the profile at its starting position.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, check_positive
+from guideway.models.equations import LinearModel, assemble
+from guideway.models.vehicle import Car, Train
+from guideway.solvers.random import system_poles
+from guideway.solvers.results import outputs_to_dataset
+
+__all__ = ["TimeDomainSolver", "TimeResponse", "discretise", "input_state_space"]
+
+FloatArray = npt.NDArray[np.float64]
+Elevation = Callable[[FloatArray], FloatArray]
+
+#: Gauss-Legendre points for pad-averaged elevation
+_PAD_NODES, _PAD_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+def input_state_space(model: LinearModel, design: int = 0) -> tuple[FloatArray, ...]:
+    """``(A, B, C, D, E)`` of states ``[q, p]``, input ``u``: ``y = C x + D u + E u'_reg``
+    (the impulse of ``u'`` at a jump excluded)."""
+    m = model.mass[design]
+    c, k = model.damping[design], model.stiffness[design]
+    kg, cg = model.input_stiffness[design], model.input_damping[design]
+    n = m.shape[0]
+    minv = np.linalg.inv(m)
+    a = np.block([[np.zeros((n, n)), minv], [-k, -c @ minv]])
+    b = np.vstack([minv @ cg, kg - c @ minv @ cg])
+    # q' = minv p + minv cg u ; q''_reg = minv(-c q' - k q + kg u)
+    qd_x = np.hstack([np.zeros((n, n)), minv])
+    qd_u = minv @ cg
+    qdd_x = minv @ (-c @ qd_x - np.hstack([k, np.zeros((n, n))]))
+    qdd_u = minv @ (-c @ qd_u + kg)
+    yq, yv, ya = model.y_q[design], model.y_v[design], model.y_a[design]
+    c_out = yq @ np.hstack([np.eye(n), np.zeros((n, n))]) + yv @ qd_x + ya @ qdd_x
+    d_out = yv @ qd_u + ya @ qdd_u + model.w_u
+    e_out = ya @ minv @ cg + model.w_v
+    return a, b, c_out, d_out, e_out
+
+
+def discretise(
+    a: FloatArray, b: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """First-order-hold exact discretisation: ``x+ = Phi x + G0 u_n + G1 u_{n+1}``."""
+    n, m = b.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n] = a * dt
+    big[:n, n : n + m] = b * dt
+    big[n : n + m, n + m :] = np.eye(m)
+    e = scipy.linalg.expm(big)
+    phi = e[:n, :n]
+    gamma1 = e[:n, n : n + m]  # int_0^dt e^{As} ds B
+    gamma2 = e[:n, n + m :]  # int_0^dt e^{As}(dt - s) ds B / dt
+    return phi, gamma1 - gamma2, gamma2
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TimeResponse:
+    """Time histories of every output.
+
+    ``history`` holds the values at each sample (right limits where an output jumps),
+    ``history_left`` the left limits; they differ only at samples where an input steps.
+    """
+
+    history: xr.Dataset
+    history_left: xr.Dataset
+    time_step_s: float
+
+    def _mask(self, start_s: float, end_s: float | None) -> npt.NDArray[np.bool_]:
+        t = self.history["time"].values
+        end = float(t[-1]) if end_s is None else end_s
+        tol = 1e-9 * self.time_step_s
+        return np.asarray((t >= start_s - tol) & (t <= end + tol))
+
+    def window(self, start_s: float, end_s: float | None = None) -> xr.Dataset:
+        return self.history.isel(time=self._mask(start_s, end_s))
+
+    def rms(self, start_s: float = 0.0, end_s: float | None = None) -> xr.Dataset:
+        """RMS over ``[start_s, end_s]``: trapezoidal in time, each interval from the right
+        limit at its start to the left limit at its end (exact at steps)."""
+        idx = np.flatnonzero(self._mask(start_s, end_s))
+        right = self.history.isel(time=idx[:-1])
+        left = self.history_left.isel(time=idx[1:])
+        t = self.history["time"].values[idx]
+        dt = xr.DataArray(np.diff(t), dims="time")
+        sq = (right.drop_vars(["time", "x_m"]) ** 2 + left.drop_vars(["time", "x_m"]) ** 2) / 2
+        return np.sqrt((sq * dt).sum("time") / (t[-1] - t[0]))
+
+    def peak(self, start_s: float = 0.0, end_s: float | None = None) -> xr.Dataset:
+        """Largest ``|y|`` over the window (both limits at steps)."""
+        mask = self._mask(start_s, end_s)
+        right = abs(self.history.isel(time=mask)).max("time")
+        left = abs(self.history_left.isel(time=mask)).max("time")
+        return xr.concat([right, left], dim="limit").max("limit")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class TimeDomainSolver:
+    """Linear time integration on a rigid guideway, exact for piecewise-linear inputs.
+
+    Parameters
+    ----------
+    time_step_s
+        Sample interval [s]; default ``1 / (100 f_max)`` with ``f_max`` the vehicle's
+        highest natural frequency.
+    points_m, model_i_pitch_quirk
+        As for the other solvers.
+    """
+
+    time_step_s: float | None = None
+    points_m: tuple[float, ...] = ()
+    model_i_pitch_quirk: bool = False
+
+    def solve(
+        self,
+        vehicle: Car | Train,
+        *,
+        profile: Any,
+        speed_m_per_s: float,
+        duration_s: float,
+        start_m: float = 0.0,
+    ) -> TimeResponse:
+        """Run ``vehicle`` over ``profile`` (anything with ``elevation(x)``) for
+        ``duration_s``, the train origin starting at ``start_m``."""
+        if not callable(getattr(profile, "elevation", None)):
+            raise GuidewayValueError("profile", profile, "needs an elevation(x) method")
+        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        duration = check_positive("duration_s", duration_s)
+        model = assemble(
+            vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
+        )
+        poles = system_poles(model)
+        f_max = float(np.abs(poles).max()) / (2 * np.pi)
+        dt = self.time_step_s or 1.0 / (100.0 * f_max)
+        check_positive("time_step_s", dt)
+        n_steps = int(np.ceil(duration / dt))
+        t = np.arange(n_steps + 1) * dt
+        a, b, c_out, d_out, e_out = input_state_space(model)
+        phi, g0, g1 = discretise(a, b, dt)
+        x_train = np.asarray(start_m + speed * t, dtype=np.float64)
+        eps = 1e-9 * dt * speed
+        u_right = _inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
+        u_left = _inputs(profile, model, x_train - eps)  # u(t_n-)
+        forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
+        n = model.n_dof
+        x = np.zeros((n_steps + 1, 2 * n))
+        q0 = np.linalg.solve(model.stiffness[0], model.input_stiffness[0] @ u_right[0])
+        x[0, :n] = q0
+        x[0, n:] = -model.input_damping[0] @ u_right[0]
+        for i in range(n_steps):
+            x[i + 1] = phi @ x[i] + forcing[i]
+        rate_right = speed * _slopes(profile, model, x_train + eps)
+        rate_left = speed * _slopes(profile, model, x_train - eps)
+        y_right = x @ c_out.T + u_right @ d_out.T + rate_right @ e_out.T
+        y_left = x @ c_out.T + u_left @ d_out.T + rate_left @ e_out.T
+
+        def dataset(y: FloatArray) -> xr.Dataset:
+            return outputs_to_dataset(
+                y[None],
+                model,
+                leading_dims=("design", "time"),
+                leading_coords={"time": ("time", t, {"units": "s"}), "x_m": ("time", x_train)},
+                squeeze_design=True,
+                attrs={"speed_m_per_s": speed, "time_step_s": dt, "start_m": start_m},
+            )
+
+        return TimeResponse(history=dataset(y_right), history_left=dataset(y_left), time_step_s=dt)
+
+
+def _slopes(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+    """``dz/dx`` under every suspension, jumps excluded (pad average where pads are finite)."""
+    x = x_train[:, None] + model.input_positions_m[None, :]
+    slope = getattr(profile, "gradient", None)
+    if slope is None:
+        raise GuidewayValueError("profile", profile, "needs a gradient(x) method (dz/dx)")
+    s = np.asarray(slope(x), dtype=float)
+    pads = model.pad_lengths_m
+    for j in np.flatnonzero(pads > 0):
+        half = 0.5 * pads[j]
+        s[:, j] = (profile.elevation(x[:, j] + half) - profile.elevation(x[:, j] - half)) / pads[j]
+    return s
+
+
+def _inputs(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+    """Elevation under every suspension (pad-averaged where pads are finite)."""
+    x = x_train[:, None] + model.input_positions_m[None, :]
+    u = np.asarray(profile.elevation(x), dtype=float)
+    pads = model.pad_lengths_m
+    for j in np.flatnonzero(pads > 0):
+        pts = x[:, j : j + 1] + 0.5 * pads[j] * _PAD_NODES[None, :]
+        u[:, j] = 0.5 * np.asarray(profile.elevation(pts), dtype=float) @ _PAD_WEIGHTS
+    return u

@@ -19,6 +19,7 @@ Profiles (default parameters = the study's: ``L_s = 25 m``, ``h = 1 cm``, ``s = 
   spans between; default ``(+1/2, -1/2)``, the triangle wave of slope ``+-s``.
 * :class:`CamberProfile` — the same arch on every span: ``4 h xi (1 - xi)`` (parabolic) or
   ``h sin(pi xi)`` (sine), ``xi = (x mod L_s)/L_s``.
+* :class:`HarmonicProfile` — a sinusoid of given wavelength (closed-form checks, Table 1.1).
 * :class:`CompositeProfile` — a superposition (:func:`superpose`), period the least common
   multiple of the parts' periods.
 """
@@ -39,6 +40,7 @@ from guideway.errors import GuidewayValueError, check_finite, check_positive
 __all__ = [
     "CamberProfile",
     "CompositeProfile",
+    "HarmonicProfile",
     "PeriodicProfile",
     "RampProfile",
     "StepProfile",
@@ -273,6 +275,54 @@ class CamberProfile:
             # sin(pi xi) on [0, 1): c_k = 2 / (pi (1 - 4 k^2))
             out = 2.0 * h / (np.pi * (1.0 - 4.0 * kk**2))
         return np.asarray(out, dtype=complex)
+
+    def jumps(self) -> tuple[FloatArray, FloatArray]:
+        return np.zeros(0), np.zeros(0)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class HarmonicProfile:
+    """A sinusoidal guideway ``z = a cos(2 pi x / wavelength + phase)`` [NMI92 Table 1.1]."""
+
+    wavelength_m: float
+    amplitude_m: float = 0.01
+    phase_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "wavelength_m", check_positive("wavelength_m", self.wavelength_m))
+        object.__setattr__(self, "amplitude_m", _amplitude("amplitude_m", self.amplitude_m))
+        object.__setattr__(self, "phase_rad", check_finite("phase_rad", self.phase_rad))
+
+    @property
+    def period_m(self) -> float:
+        return self.wavelength_m
+
+    @property
+    def amplitude(self) -> float:
+        return self.amplitude_m
+
+    def scaled(self, factor: float) -> HarmonicProfile:
+        return dataclasses.replace(self, amplitude_m=self.amplitude_m * factor)
+
+    def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        return np.asarray(
+            self.amplitude_m * np.cos(2 * np.pi * x / self.wavelength_m + self.phase_rad),
+            dtype=float,
+        )
+
+    def gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        w = 2 * np.pi / self.wavelength_m
+        return np.asarray(-self.amplitude_m * w * np.sin(w * x + self.phase_rad), dtype=float)
+
+    def fourier(self, k: npt.ArrayLike) -> ComplexArray:
+        kk = np.asarray(k)
+        half = 0.5 * self.amplitude_m
+        out = np.zeros(np.shape(kk), dtype=complex)
+        out[kk == 1] = half * np.exp(1j * self.phase_rad)
+        out[kk == -1] = half * np.exp(-1j * self.phase_rad)
+        return out
 
     def jumps(self) -> tuple[FloatArray, FloatArray]:
         return np.zeros(0), np.zeros(0)

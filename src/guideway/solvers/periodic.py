@@ -29,9 +29,9 @@ last octave of harmonics, the decay of a response with jumps), changes by less t
 between doublings. A run that does not converge within ``max_harmonics`` raises
 :class:`~guideway.errors.SolverError`.
 
-Time histories over one period are the inverse FFT of the (regular) coefficients with
-Lanczos sigma factors, which suppress the Gibbs overshoot at jumps of the acceleration;
-peak values are taken from them.
+Time histories over one period (and peak values) come from exact integration over one
+period from the periodic initial state (:func:`guideway.solvers.time_domain.periodic_steady_state`):
+a truncated harmonic sum would overshoot (Gibbs) at the jumps a step causes.
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import frequency_response_array
 from guideway.solvers.random import system_poles
 from guideway.solvers.results import outputs_to_dataset
+from guideway.solvers.time_domain import TimeResponse, periodic_steady_state
 
 __all__ = ["PeriodicResponse", "PeriodicSteadyStateSolver", "impulse_gain"]
 
@@ -116,36 +117,26 @@ class PeriodicResponse:
     def period_s(self) -> float:
         return self.profile.period_m / self.speed_m_per_s
 
-    def time_history(self, n_samples: int | None = None) -> xr.Dataset:
-        """Every output over one period (dim ``time`` [s], coordinate ``x_m`` = ``v t``)."""
-        k_max = self.coefficients.shape[1] - 1
-        n = n_samples or max(2 * k_max, 64)
-        if n < 2 * k_max:
-            raise GuidewayValueError(
-                "n_samples", n_samples, f"must be >= {2 * k_max} (2 x harmonics)"
-            )
-        kk = np.arange(k_max + 1)
-        sigma = np.sinc(kk / (k_max + 1))  # Lanczos factors against Gibbs overshoot
-        spec = self.coefficients * sigma[None, :, None]
-        full = np.zeros((spec.shape[0], n // 2 + 1, spec.shape[2]), dtype=complex)
-        full[:, : k_max + 1] = spec
-        y = np.fft.irfft(full * n, n=n, axis=1)
-        t = np.arange(n) * self.period_s / n
-        return outputs_to_dataset(
-            y,
-            self.model,
-            leading_dims=("design", "time"),
-            leading_coords={
-                "time": ("time", t, {"units": "s"}),
-                "x_m": ("time", t * self.speed_m_per_s),
-            },
-            squeeze_design=self.single,
-            attrs=self.rms.attrs,
+    def time_history(self, n_samples: int = 2000, *, design: int = 0) -> TimeResponse:
+        """Every output over one period of the steady state (``history``: dim ``time`` [s],
+        coordinate ``x_m = v t``).
+
+        Computed by exact integration over one period from the periodic initial state
+        (:func:`guideway.solvers.time_domain.periodic_steady_state`), so jumps of the
+        response show no Gibbs overshoot; ``n_samples`` per period.
+        """
+        if n_samples < 16:
+            raise GuidewayValueError("n_samples", n_samples, "must be >= 16")
+        return periodic_steady_state(
+            self.model, self.profile, self.speed_m_per_s, n_samples, design=design
         )
 
-    def peak(self) -> xr.Dataset:
-        """Largest ``|y(t)|`` over a period of every output (from :meth:`time_history`)."""
-        return abs(self.time_history()).max("time")
+    def peak(self, n_samples: int = 2000) -> xr.Dataset:
+        """Largest ``|y(t)|`` over a period of every output (``design`` dim for a batch)."""
+        peaks = [
+            self.time_history(n_samples, design=d).peak() for d in range(self.model.batch_size)
+        ]
+        return peaks[0] if self.single else xr.concat(peaks, dim="design")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)

@@ -37,7 +37,14 @@ from guideway.models.vehicle import Car, Train
 from guideway.solvers.random import system_poles
 from guideway.solvers.results import outputs_to_dataset
 
-__all__ = ["TimeDomainSolver", "TimeResponse", "discretise", "input_state_space"]
+__all__ = [
+    "TimeDomainSolver",
+    "TimeResponse",
+    "discretise",
+    "input_state_space",
+    "periodic_steady_state",
+    "simulate",
+]
 
 FloatArray = npt.NDArray[np.float64]
 Elevation = Callable[[FloatArray], FloatArray]
@@ -95,6 +102,7 @@ class TimeResponse:
     history: xr.Dataset
     history_left: xr.Dataset
     time_step_s: float
+    final_state: FloatArray
 
     def _mask(self, start_s: float, end_s: float | None) -> npt.NDArray[np.bool_]:
         t = self.history["time"].values
@@ -161,40 +169,83 @@ class TimeDomainSolver:
         )
         poles = system_poles(model)
         f_max = float(np.abs(poles).max()) / (2 * np.pi)
-        dt = self.time_step_s or 1.0 / (100.0 * f_max)
-        check_positive("time_step_s", dt)
-        n_steps = int(np.ceil(duration / dt))
-        t = np.arange(n_steps + 1) * dt
-        a, b, c_out, d_out, e_out = input_state_space(model)
-        phi, g0, g1 = discretise(a, b, dt)
-        x_train = np.asarray(start_m + speed * t, dtype=np.float64)
-        eps = 1e-9 * dt * speed
-        u_right = _inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
-        u_left = _inputs(profile, model, x_train - eps)  # u(t_n-)
-        forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
-        n = model.n_dof
-        x = np.zeros((n_steps + 1, 2 * n))
-        q0 = np.linalg.solve(model.stiffness[0], model.input_stiffness[0] @ u_right[0])
-        x[0, :n] = q0
-        x[0, n:] = -model.input_damping[0] @ u_right[0]
-        for i in range(n_steps):
-            x[i + 1] = phi @ x[i] + forcing[i]
-        rate_right = speed * _slopes(profile, model, x_train + eps)
-        rate_left = speed * _slopes(profile, model, x_train - eps)
-        y_right = x @ c_out.T + u_right @ d_out.T + rate_right @ e_out.T
-        y_left = x @ c_out.T + u_left @ d_out.T + rate_left @ e_out.T
+        dt = check_positive("time_step_s", self.time_step_s or 1.0 / (100.0 * f_max))
+        t = np.arange(int(np.ceil(duration / dt)) + 1, dtype=np.float64) * dt
+        return simulate(model, profile, speed, t, start_m=start_m)
 
-        def dataset(y: FloatArray) -> xr.Dataset:
-            return outputs_to_dataset(
-                y[None],
-                model,
-                leading_dims=("design", "time"),
-                leading_coords={"time": ("time", t, {"units": "s"}), "x_m": ("time", x_train)},
-                squeeze_design=True,
-                attrs={"speed_m_per_s": speed, "time_step_s": dt, "start_m": start_m},
-            )
 
-        return TimeResponse(history=dataset(y_right), history_left=dataset(y_left), time_step_s=dt)
+def simulate(
+    model: LinearModel,
+    profile: Any,
+    speed: float,
+    t: FloatArray,
+    *,
+    start_m: float = 0.0,
+    initial_state: FloatArray | None = None,
+    design: int = 0,
+) -> TimeResponse:
+    """Integrate design ``design`` of ``model`` over the uniform time grid ``t`` (from 0).
+
+    ``initial_state`` is ``[q, p]`` at ``t = 0``; by default static equilibrium at rest on the
+    profile under the starting position.
+    """
+    dt = float(t[1] - t[0])
+    a, b, c_out, d_out, e_out = input_state_space(model, design)
+    phi, g0, g1 = discretise(a, b, dt)
+    x_train = np.asarray(start_m + speed * t, dtype=np.float64)
+    eps = 1e-9 * dt * speed
+    u_right = _inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
+    u_left = _inputs(profile, model, x_train - eps)  # u(t_n-)
+    forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
+    n = model.n_dof
+    x = np.zeros((t.size, 2 * n))
+    if initial_state is None:
+        x[0, :n] = np.linalg.solve(
+            model.stiffness[design], model.input_stiffness[design] @ u_right[0]
+        )
+        x[0, n:] = -model.input_damping[design] @ u_right[0]
+    else:
+        x[0] = initial_state
+    for i in range(t.size - 1):
+        x[i + 1] = phi @ x[i] + forcing[i]
+    rate_right = speed * _slopes(profile, model, x_train + eps)
+    rate_left = speed * _slopes(profile, model, x_train - eps)
+    y_right = x @ c_out.T + u_right @ d_out.T + rate_right @ e_out.T
+    y_left = x @ c_out.T + u_left @ d_out.T + rate_left @ e_out.T
+
+    def dataset(y: FloatArray) -> xr.Dataset:
+        return outputs_to_dataset(
+            y[None],
+            model,
+            leading_dims=("design", "time"),
+            leading_coords={"time": ("time", t, {"units": "s"}), "x_m": ("time", x_train)},
+            squeeze_design=True,
+            attrs={"speed_m_per_s": speed, "time_step_s": dt, "start_m": start_m},
+        )
+
+    return TimeResponse(
+        history=dataset(y_right), history_left=dataset(y_left), time_step_s=dt, final_state=x[-1]
+    )
+
+
+def periodic_steady_state(
+    model: LinearModel, profile: Any, speed: float, n_samples: int, *, design: int = 0
+) -> TimeResponse:
+    """One period of the exact periodic steady state, by time integration.
+
+    The state after one period from rest is ``x_T = Phi_T x_0 + f``; the periodic solution
+    has ``x_T = x_0``, so ``x_0 = (I - Phi_T)^-1 f`` with ``Phi_T = Phi^N`` (the vehicle's
+    stability makes ``I - Phi_T`` invertible). Then one more period from ``x_0``.
+    """
+    period = profile.period_m / speed
+    t = np.linspace(0.0, period, n_samples + 1)
+    n2 = 2 * model.n_dof
+    from_rest = simulate(model, profile, speed, t, initial_state=np.zeros(n2), design=design)
+    a, b, *_ = input_state_space(model, design)
+    phi, _, _ = discretise(a, b, float(t[1] - t[0]))
+    phi_t = np.linalg.matrix_power(phi, n_samples)
+    x0 = np.linalg.solve(np.eye(n2) - phi_t, from_rest.final_state)
+    return simulate(model, profile, speed, t, initial_state=x0, design=design)
 
 
 def _slopes(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:

@@ -35,9 +35,9 @@ def test_fourier_coefficients_equal_the_fourier_integral(profile):
     period = profile.period_m
     points = np.arange(0.0, period + 1e-9, 12.5)
     for k in (0, 1, 2, 3, 7, 40):
-        re = quad(lambda x: profile.elevation(x) * np.cos(2 * np.pi * k * x / period), 0, period,
+        re = quad(lambda x, k=k: profile.elevation(x) * np.cos(2 * np.pi * k * x / period), 0, period,
                   points=points, limit=400, epsabs=1e-14)[0]  # fmt: skip
-        im = quad(lambda x: -profile.elevation(x) * np.sin(2 * np.pi * k * x / period), 0, period,
+        im = quad(lambda x, k=k: -profile.elevation(x) * np.sin(2 * np.pi * k * x / period), 0, period,
                   points=points, limit=400, epsabs=1e-14)[0]  # fmt: skip
         c = profile.fourier(np.array([k]))[0]
         assert c == pytest.approx((re + 1j * im) / period, abs=1e-12)

@@ -70,4 +70,5 @@ def test_tolerance_tables_have_every_case_row():
         df = tolerance_table(table)
         assert len(df) == 32
         assert set(df["quantity"]) == {amp, "gap_rms_cm"}
-        assert np.all(np.isfinite(df["value"])) and np.all(df["value"] > 0)
+        assert np.all(np.isfinite(df["value"]))
+        assert np.all(df["value"] > 0)

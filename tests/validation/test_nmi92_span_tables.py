@@ -77,7 +77,7 @@ def test_median_relative_error_is_at_most_half_a_percent(table):
 
 
 def test_every_value_within_two_percent_or_one_printed_unit(table):
-    name, computed, published = table
+    _, computed, published = table
     values = {_full_key(r): r["value"] for _, r in computed.iterrows()}
     failures = []
     for _, r in published.iterrows():

@@ -120,72 +120,79 @@ def reference(out_dir: Path, only: str | None, no_plots: bool, quiet: bool) -> N
 @click.option("--plots/--no-plots", default=None, help="Write figures (overrides outputs.plots).")
 @_clean_errors
 def run(scenario: Path, out_dir: Path | None, plots: bool | None) -> None:
-    """Run SCENARIO (TOML): a car or train on random roughness.
+    """Run SCENARIO (TOML): a car or train on random roughness and/or span-periodic or
+    measured profiles.
 
-    Writes rms.csv/.nc (RMS of every output over the band) and, with
-    outputs.third_octave, third_octave.csv/.nc and comfort.csv (ISO 2631 check).
+    \b
+    Writes, as asked by the scenario (CSV and/or NetCDF):
+      rms_random, third_octave, comfort.csv     [roughness]
+      rms_periodic, peak_periodic, period_history   span-periodic [[profile]]
+      rms_combined                              both of the above
+      rms_measured, peak_measured, history_measured   a measured profile
     """
-    from guideway.io.results import dataset_to_frame, write_dataset
+    from guideway.io.runner import run_scenario
     from guideway.io.scenario import load_scenario
-    from guideway.metrics.ride import comfort_assessment, third_octave_rms
-    from guideway.solvers.random import RandomResponseSolver
 
     sc = load_scenario(scenario)
     out = out_dir or Path(f"results-{sc.name}")
-    out.mkdir(parents=True, exist_ok=True)
-    solver = RandomResponseSolver(band_hz=sc.outputs.band_hz, points_m=tuple(sc.outputs.points_m))
-    response = solver.solve(
-        sc.vehicle_model(), speed_m_per_s=sc.operation.speed_m_per_s, roughness=sc.roughness_model()
-    )
+    summary = run_scenario(sc, out, plots=plots)
     g = sc.outputs.standard_gravity
-    written = write_dataset(response.rms, out / "rms", list(sc.outputs.formats))
-    rms = dataset_to_frame(response.rms)
-    acc = rms[rms["quantity"] == "acceleration"]
-    click.echo(
-        f"Scenario '{sc.name}': {sc.operation.speed_m_per_s:g} m/s, band {sc.outputs.band_hz} Hz"
-    )
-    for car, loc, x, value in zip(
-        acc["car"], acc["location"], acc["x_m"], acc["value"], strict=True
-    ):
-        click.echo(
-            f"  car {car} {loc!s:>8} (x = {float(x):+.3g} m): "
-            f"RMS acceleration {float(value) / g:.4f} g"
-        )
-    gaps = rms[rms["quantity"] == "gap"]
-    click.echo(f"  largest RMS gap variation: {gaps['value'].max() * 100:.3f} cm")
-    if sc.outputs.third_octave:
-        bands = third_octave_rms(response)
-        written += write_dataset(bands, out / "third_octave", list(sc.outputs.formats))
-        comfort = comfort_assessment(bands)
-        worst = comfort["worst_ratio"]
-        cf = worst.to_dataframe(name="worst_ratio").reset_index()
-        cf["worst_band_nominal_hz"] = comfort["worst_band_nominal_hz"].values
-        cf["passes_iso2631_reduced_comfort"] = comfort["passes_all"].values
-        cf.to_csv(out / "comfort.csv", index=False)
-        written.append(out / "comfort.csv")
-        click.echo(
-            f"  ISO 2631 reduced comfort (1 h): worst band ratio {float(worst.max()):.3f} "
-            f"({'passes' if bool(comfort['passes_all'].all()) else 'FAILS'})"
-        )
-        if sc.outputs.plots if plots is None else plots:
-            import matplotlib.pyplot as plt
-            import pandas as pd
-
-            from guideway.plots.ride import plot_third_octave
-
-            spec = pd.DataFrame(
-                {
-                    "design": sc.name,
-                    "nominal_hz": bands.nominal_hz.values,
-                    "acc_rms_m_s2": bands.acceleration.isel(point=0).values,
-                    "gap_rms_m": bands.gap.isel(suspension=0).values,
-                    "iso2631_boundary_m_s2": comfort.boundary.values,
-                }
+    click.echo(f"Scenario '{sc.name}': {sc.operation.speed_m_per_s:g} m/s")
+    for name, frame in summary.rms.items():
+        if not name.startswith("rms"):
+            continue
+        acc = frame[frame["quantity"] == "acceleration"]
+        gap = frame[frame["quantity"] == "gap"]
+        click.echo(f"  {name}:")
+        for car, loc, x, value in zip(
+            acc["car"], acc["location"], acc["x_m"], acc["value"], strict=True
+        ):
+            click.echo(
+                f"    car {car} {loc!s:>8} (x = {float(x):+.3g} m): "
+                f"RMS acceleration {float(value) / g:.4f} g"
             )
-            fig, _ = plot_third_octave(spec, title=f"{sc.name}: c.g. acceleration and front gap")
-            fig.savefig(out / "third_octave.png", dpi=130)
-            plt.close(fig)
-            written.append(out / "third_octave.png")
+        click.echo(f"    largest RMS gap variation: {float(gap['value'].max()) * 100:.3f} cm")
+    if summary.comfort is not None:
+        worst = float(summary.comfort["worst_ratio"].max())
+        verdict = (
+            "passes" if bool(summary.comfort["passes_iso2631_reduced_comfort"].all()) else "FAILS"
+        )
+        click.echo(f"  ISO 2631 reduced comfort (1 h): worst band ratio {worst:.3f} ({verdict})")
+    click.echo(f"Wrote {', '.join(str(p) for p in summary.written)}")
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(path_type=Path))
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Output folder (default: results-<scenario name>).",
+)
+@_clean_errors
+def tolerance(scenario: Path, out_dir: Path | None) -> None:
+    """Largest tolerable amplitude of each span-periodic [[profile]] of SCENARIO for the ride
+    limit [tolerance] acc_limit_g (default 0.04 g RMS anywhere on the train) and, if given,
+    the gap limit gap_limit_m. Writes tolerance.csv.
+    """
+    from guideway.io.runner import run_tolerance
+    from guideway.io.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    out = out_dir or Path(f"results-{sc.name}")
+    table, written = run_tolerance(sc, out)
+    click.echo(
+        f"Scenario '{sc.name}': limit {sc.tolerance.acc_limit_g:g} g RMS"
+        + (f", gap {sc.tolerance.gap_limit_m:g} m RMS" if sc.tolerance.gap_limit_m else "")
+    )
+    for rec in table.to_dict(orient="records"):
+        click.echo(
+            f"  {rec['profile']}: largest {rec['amplitude_field']} = {rec['amplitude']:.4g} "
+            f"(governed by {rec['governing_constraint']} at car {rec['governing_car']} "
+            f"{rec['governing_location']}; RMS {rec['acc_rms_g']:.4f} g, "
+            f"gap {rec['gap_rms_m'] * 100:.3f} cm)"
+        )
     click.echo(f"Wrote {', '.join(str(p) for p in written)}")
 
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
@@ -33,9 +34,9 @@ def test_run_writes_csv_netcdf_and_plots(tmp_path):
     result = CliRunner().invoke(main, ["run", str(EXAMPLE), "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "RMS acceleration" in result.output
-    rms = pd.read_csv(out / "rms.csv")
+    rms = pd.read_csv(out / "rms_random.csv")
     assert set(rms["quantity"]) >= {"acceleration", "gap", "stroke", "module_acceleration"}
-    ds = xr.open_dataset(out / "rms.nc", engine="scipy")
+    ds = xr.open_dataset(out / "rms_random.nc", engine="scipy")
     assert ds["acceleration"].sizes["point"] == 3
     assert float(ds["gap"].max()) > 0
     ds.close()
@@ -128,3 +129,61 @@ def test_benchmark_script_runs_and_checks_accuracy():
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "speed-up" in proc.stdout
+
+
+def test_run_with_span_periodic_profiles_and_roughness(tmp_path):
+    out = tmp_path / "spans"
+    example = REPO / "examples" / "six_suspension_span_joints.toml"
+    result = CliRunner().invoke(main, ["run", str(example), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for name in ("rms_random", "rms_periodic", "peak_periodic", "rms_combined", "period_history"):
+        assert (out / f"{name}.csv").exists(), name
+    rnd = pd.read_csv(out / "rms_random.csv")
+    per = pd.read_csv(out / "rms_periodic.csv")
+    comb = pd.read_csv(out / "rms_combined.csv")
+    np.testing.assert_allclose(comb["value"], np.hypot(rnd["value"], per["value"]), rtol=1e-12)
+    assert (out / "period.png").stat().st_size > 10_000
+    result = CliRunner().invoke(main, ["tolerance", str(example), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    tol = pd.read_csv(out / "tolerance.csv")
+    assert list(tol["amplitude_field"]) == ["step_height_m", "camber_m"]
+    np.testing.assert_allclose(tol["acc_rms_g"], 0.04, rtol=1e-9)
+    assert "governed by acceleration" in result.output
+
+
+def test_run_with_a_measured_profile(tmp_path):
+    out = tmp_path / "measured"
+    result = CliRunner().invoke(
+        main, ["run", str(REPO / "examples" / "measured_profile.toml"), "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    hist = xr.open_dataset(out / "history_measured.nc", engine="scipy")
+    assert hist.sizes["time"] > 1000
+    hist.close()
+    peak = pd.read_csv(out / "peak_measured.csv")
+    rms = pd.read_csv(out / "rms_measured.csv")
+    assert np.all(peak["value"].values >= rms["value"].values)
+
+
+@pytest.mark.parametrize(
+    ("profile_toml", "needle"),
+    [
+        ('[[profile]]\ntype = "step"\nspan_length_m = -25.0\n', "profile[0].span_length_m"),
+        ('[[profile]]\ntype = "steps"\n', "profile.0"),
+        ('[[profile]]\ntype = "camber"\ncamber_mm = 5\n', "did you mean 'profile[0].camber_m'"),
+        ('[[profile]]\ntype = "measured"\ncsv = "missing.csv"\n', "file not found"),
+    ],
+)
+def test_bad_profiles_in_scenarios(tmp_path, profile_toml, needle):
+    text = GOOD.replace("[outputs]", profile_toml + "\n[outputs]")
+    path = _write(tmp_path, text)
+    result = CliRunner().invoke(main, ["run", str(path), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert needle in result.output
+    assert "Traceback" not in result.output
+
+
+def test_tolerance_needs_a_periodic_profile():
+    result = CliRunner().invoke(main, ["tolerance", str(EXAMPLE)])
+    assert result.exit_code == 2
+    assert "needs at least one span-periodic" in result.output

@@ -25,9 +25,20 @@ Example (every key; see ``examples/two_suspension_model_iv.toml``)::
     [operation]
     speed_m_per_s = 125.0
 
-    [roughness]
+    [roughness]             # random roughness (optional if a [[profile]] is given)
     coefficient_m = 6.1e-8
     exponent = 2.0
+
+    [[profile]]             # span-periodic or measured profiles (optional, repeatable)
+    type = "step"           # "step" | "ramp" | "camber" | "measured"
+    span_length_m = 25.0
+    step_height_m = 0.01    # step; ramp: slope = 1e-3; camber: camber_m, shape
+    pattern = [0.5, -0.5]   # step: span heights / h; ramp: pier heights / (s L)
+    # type = "measured": csv = "profile.csv" (distance_m, elevation_m), time_step_s
+
+    [tolerance]             # for `guideway tolerance`
+    acc_limit_g = 0.04
+    gap_limit_m = 0.005     # optional
 
     [outputs]
     band_hz = [0.1, 80.0]
@@ -45,12 +56,20 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from guideway.errors import GuidewayValueError, ScenarioError, closest_match
+from guideway.models.measured import MeasuredProfile
 from guideway.models.profiles import RandomRoughness
+from guideway.models.span_profiles import (
+    CamberProfile,
+    PeriodicProfile,
+    RampProfile,
+    StepProfile,
+    superpose,
+)
 from guideway.models.suspension import SuspensionDesign, SuspensionModel
 from guideway.models.vehicle import Car, Train
 
@@ -94,6 +113,49 @@ class RoughnessSection(_Strict):
     exponent: float = 2.0
 
 
+class StepSection(_Strict):
+    type: Literal["step"]
+    span_length_m: float = 25.0
+    step_height_m: float = 0.01
+    pattern: list[float] = Field(default_factory=lambda: [0.5, -0.5])
+
+
+class RampSection(_Strict):
+    type: Literal["ramp"]
+    span_length_m: float = 25.0
+    slope: float = 1e-3
+    pattern: list[float] = Field(default_factory=lambda: [0.5, -0.5])
+
+
+class CamberSection(_Strict):
+    type: Literal["camber"]
+    span_length_m: float = 25.0
+    camber_m: float = 0.01
+    shape: Literal["parabolic", "sine"] = "parabolic"
+
+
+class MeasuredSection(_Strict):
+    type: Literal["measured"]
+    csv: str
+    time_step_s: float | None = None
+
+
+ProfileSection = Annotated[
+    StepSection | RampSection | CamberSection | MeasuredSection, Field(discriminator="type")
+]
+PROFILE_SECTIONS: dict[str, type[BaseModel]] = {
+    "step": StepSection,
+    "ramp": RampSection,
+    "camber": CamberSection,
+    "measured": MeasuredSection,
+}
+
+
+class ToleranceSection(_Strict):
+    acc_limit_g: float = 0.04
+    gap_limit_m: float | None = None
+
+
 def _default_formats() -> list[Literal["csv", "netcdf"]]:
     return ["csv", "netcdf"]
 
@@ -115,7 +177,9 @@ class Scenario(_Strict):
     vehicle: VehicleSection
     operation: OperationSection
     train: TrainSection = Field(default_factory=TrainSection)
-    roughness: RoughnessSection = Field(default_factory=RoughnessSection)
+    roughness: RoughnessSection | None = None
+    profile: list[ProfileSection] = Field(default_factory=list)
+    tolerance: ToleranceSection = Field(default_factory=ToleranceSection)
     outputs: OutputsSection = Field(default_factory=OutputsSection)
 
     def design(self) -> SuspensionDesign:
@@ -148,12 +212,62 @@ class Scenario(_Strict):
             "train", lambda: Train.of_identical_cars(car, self.train.cars, self.train.car_spacing_m)
         )
 
-    def roughness_model(self) -> RandomRoughness:
+    def roughness_model(self) -> RandomRoughness | None:
         r = self.roughness
+        if r is None:
+            return None
         return _field_errors(
             "roughness",
             lambda: RandomRoughness(roughness_coefficient=r.coefficient_m, exponent=r.exponent),
         )
+
+    def periodic_profiles(self) -> list[PeriodicProfile]:
+        """The span-periodic ``[[profile]]`` entries, in file order."""
+        out: list[PeriodicProfile] = []
+        for i, p in enumerate(self.profile):
+            section = f"profile[{i}]"
+            if isinstance(p, StepSection):
+                build: Any = lambda p=p: StepProfile(  # noqa: E731
+                    span_length_m=p.span_length_m,
+                    step_height_m=p.step_height_m,
+                    pattern=tuple(p.pattern),
+                )
+            elif isinstance(p, RampSection):
+                build = lambda p=p: RampProfile(  # noqa: E731
+                    span_length_m=p.span_length_m, slope=p.slope, pattern=tuple(p.pattern)
+                )
+            elif isinstance(p, CamberSection):
+                build = lambda p=p: CamberProfile(  # noqa: E731
+                    span_length_m=p.span_length_m, camber_m=p.camber_m, shape=p.shape
+                )
+            else:
+                continue
+            out.append(_field_errors(section, build))
+        return out
+
+    def periodic_profile(self) -> PeriodicProfile | None:
+        """The sum of the span-periodic profiles, or None."""
+        parts = self.periodic_profiles()
+        if not parts:
+            return None
+        if len(parts) == 1:
+            return parts[0]
+        return _field_errors("profile", lambda: superpose(*parts))
+
+    def measured_profile(self) -> tuple[MeasuredProfile, float | None] | None:
+        """The measured profile and its time step, or None (at most one is allowed)."""
+        measured = [(i, p) for i, p in enumerate(self.profile) if isinstance(p, MeasuredSection)]
+        if not measured:
+            return None
+        if len(measured) > 1:
+            raise ScenarioError(
+                f"profile[{measured[1][0]}].type",
+                "measured",
+                "only one measured profile is allowed",
+            )
+        i, p = measured[0]
+        prof = _field_errors(f"profile[{i}].csv", lambda: MeasuredProfile.from_csv(p.csv))
+        return prof, p.time_step_s
 
 
 _KEY_ALIASES = {
@@ -173,6 +287,8 @@ def _field_errors(section: str, build: Any) -> Any:
 
 
 def _section_fields(path: tuple[Any, ...]) -> list[str]:
+    if len(path) >= 3 and path[0] == "profile" and path[2] in PROFILE_SECTIONS:
+        return list(PROFILE_SECTIONS[path[2]].model_fields)
     model: Any = Scenario
     for part in path:
         field = model.model_fields.get(part)
@@ -188,11 +304,14 @@ def _translate(exc: ValidationError) -> ScenarioError:
     for err in exc.errors():
         loc = tuple(str(p) for p in err["loc"])
         key = ".".join(loc)
+        if len(loc) >= 3 and loc[0] == "profile" and loc[2] in PROFILE_SECTIONS:
+            key = ".".join((f"profile[{loc[1]}]", *loc[3:]))
         if err["type"] == "extra_forbidden":
             candidates = _section_fields(loc[:-1])
             guess = closest_match(loc[-1], candidates)
             allowed = f"unknown key; allowed keys here: {', '.join(candidates)}"
-            hint = f"did you mean '{'.'.join((*loc[:-1], guess))}'?" if guess else ""
+            prefix = key.rpartition(".")[0]
+            hint = f"did you mean '{prefix}.{guess}'?" if guess else ""
             item = (key, err.get("input"), allowed, hint)
         elif err["type"] == "missing":
             item = (key, None, "is required", "")
@@ -210,14 +329,31 @@ def _translate(exc: ValidationError) -> ScenarioError:
     return error
 
 
-def parse_scenario(data: dict[str, Any]) -> Scenario:
-    """Validate a scenario dictionary (as read from TOML)."""
+def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> Scenario:
+    """Validate a scenario dictionary (as read from TOML). Measured-profile CSV paths are
+    taken relative to ``base_dir`` (the scenario file's folder)."""
+    data = dict(data)
+    if isinstance(data.get("profile"), dict):
+        data["profile"] = [data["profile"]]
+    if base_dir is not None and isinstance(data.get("profile"), list):
+        data["profile"] = [
+            {**p, "csv": str(base_dir / p["csv"])}
+            if isinstance(p, dict) and isinstance(p.get("csv"), str)
+            else p
+            for p in data["profile"]
+        ]
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         raise _translate(exc) from None
     scenario.vehicle_model()  # domain checks (positions on the body, model constraints, ...)
     scenario.roughness_model()
+    scenario.periodic_profile()
+    scenario.measured_profile()
+    if scenario.roughness is None and not scenario.profile:
+        raise ScenarioError(
+            "roughness", None, "a scenario needs [roughness] and/or at least one [[profile]]"
+        )
     return scenario
 
 
@@ -231,4 +367,4 @@ def load_scenario(path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("scenario", str(p), f"is not valid TOML: {exc}") from None
     data.setdefault("name", p.stem)
-    return parse_scenario(data)
+    return parse_scenario(data, base_dir=p.parent)

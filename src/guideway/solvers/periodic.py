@@ -119,7 +119,7 @@ class PeriodicResponse:
 
     def time_history(self, n_samples: int = 2000, *, design: int = 0) -> TimeResponse:
         """Every output over one period of the steady state (``history``: dim ``time`` [s],
-        coordinate ``x_m = v t``).
+        coordinate ``train_position_m = v t``).
 
         Computed by exact integration over one period from the periodic initial state
         (:func:`guideway.solvers.time_domain.periodic_steady_state`), so jumps of the

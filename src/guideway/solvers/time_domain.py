@@ -121,7 +121,10 @@ class TimeResponse:
         left = self.history_left.isel(time=idx[1:])
         t = self.history["time"].values[idx]
         dt = xr.DataArray(np.diff(t), dims="time")
-        sq = (right.drop_vars(["time", "x_m"]) ** 2 + left.drop_vars(["time", "x_m"]) ** 2) / 2
+        sq = (
+            right.drop_vars(["time", "train_position_m"]) ** 2
+            + left.drop_vars(["time", "train_position_m"]) ** 2
+        ) / 2
         return np.sqrt((sq * dt).sum("time") / (t[-1] - t[0]))
 
     def peak(self, start_s: float = 0.0, end_s: float | None = None) -> xr.Dataset:
@@ -218,7 +221,10 @@ def simulate(
             y[None],
             model,
             leading_dims=("design", "time"),
-            leading_coords={"time": ("time", t, {"units": "s"}), "x_m": ("time", x_train)},
+            leading_coords={
+                "time": ("time", t, {"units": "s"}),
+                "train_position_m": ("time", x_train, {"units": "m"}),
+            },
             squeeze_design=True,
             attrs={"speed_m_per_s": speed, "time_step_s": dt, "start_m": start_m},
         )

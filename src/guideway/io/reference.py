@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -50,18 +51,56 @@ def write_reference_study(
     if plots:
         import matplotlib.pyplot as plt
 
+        from guideway.plots.periodic import plot_tolerance
         from guideway.plots.ride import plot_third_octave, plot_tradeoff
 
-        for name, (fig, _) in (
+        drawn = [
             ("fig_3_1_tradeoff.png", plot_tradeoff(result.tradeoff)),
             ("fig_3_2_third_octave.png", plot_third_octave(result.spectra)),
-        ):
+        ]
+        for table, what in (("4.3", "step"), ("4.6", "slope"), ("4.9", "camber")):
+            if table in result.tables:
+                drawn.append(
+                    (
+                        f"fig_table_{table.replace('.', '_')}_tolerance.png",
+                        plot_tolerance(
+                            result.tables[table],
+                            title=f"[NMI92 Table {table}] tolerable {what} for 0.04 g RMS, six suspensions",
+                        ),
+                    )
+                )
+        if any(t in result.tables for t in ("4.1", "4.4", "4.7")):
+            drawn.append(("fig_4_period_step.png", _period_figure()))
+        for name, (fig, _) in drawn:
             fig.savefig(out / name, dpi=130)
             plt.close(fig)
             figures.append(name)
     report = out / "report.md"
     report.write_text(_report_markdown(result, figures), encoding="utf-8")
     return report
+
+
+def _period_figure() -> tuple[Any, Any]:
+    """One period of a two-suspension Model II car on the study's span steps."""
+    from guideway.models.parameter_sets import NMI92_TWO_SUSPENSION
+    from guideway.models.suspension import SuspensionDesign, SuspensionModel
+    from guideway.plots.periodic import plot_period
+    from guideway.solvers.periodic import PeriodicSteadyStateSolver
+    from guideway.studies.reference import STUDY_PROFILES
+
+    design = SuspensionDesign(
+        model=SuspensionModel.II, f_s_hz=0.75, f_u_hz=5.0, zeta_s=0.25, mass_ratio=0.25
+    )
+    profile = STUDY_PROFILES["step"]
+    steady = PeriodicSteadyStateSolver().solve(
+        NMI92_TWO_SUSPENSION.car(design), profile=profile, speed_m_per_s=125.0
+    )
+    return plot_period(
+        steady.time_history().history,
+        profile,
+        title="Model II (f_s 0.75, f_u 5 Hz, zeta_s 0.25), 1 cm span steps, 125 m/s",
+        standard_gravity=9.80,
+    )
 
 
 def _fmt(x: object) -> str:

@@ -65,7 +65,7 @@ def write_reference_study(
                         f"fig_table_{table.replace('.', '_')}_tolerance.png",
                         plot_tolerance(
                             result.tables[table],
-                            title=f"[NMI92 Table {table}] tolerable {what} for 0.04 g RMS, six suspensions",
+                            title=f"[NMI92 Table {table}] tolerable {what}, 0.04 g, 6 susp.",
                         ),
                     )
                 )

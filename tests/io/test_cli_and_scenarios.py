@@ -187,3 +187,12 @@ def test_tolerance_needs_a_periodic_profile():
     result = CliRunner().invoke(main, ["tolerance", str(EXAMPLE)])
     assert result.exit_code == 2
     assert "needs at least one span-periodic" in result.output
+
+
+def test_periodic_benchmark_runs_and_checks_agreement():
+    script = REPO / "benchmarks" / "bench_periodic.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--quick"], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "2 susp., Model II, step" in proc.stdout

@@ -196,3 +196,24 @@ def test_periodic_benchmark_runs_and_checks_agreement():
     )
     assert proc.returncode == 0, proc.stderr
     assert "2 susp., Model II, step" in proc.stdout
+
+
+def test_reference_part_2_writes_every_case_row(tmp_path):
+    out = tmp_path / "ref4"
+    result = CliRunner().invoke(
+        main, ["reference", "--out", str(out), "--only", "4.2,4.3,4.7", "-q"]
+    )
+    assert result.exit_code == 0, result.output
+    for table in ("4.2", "4.3", "4.7"):
+        stem = f"table_{table.replace('.', '_')}"
+        got = pd.read_csv(out / f"{stem}.csv", dtype=str, keep_default_na=False)
+        cases = pd.read_csv(
+            REPO / f"src/guideway/data/cases/{stem}.csv", dtype=str, keep_default_na=False
+        )
+        assert len(got) == len(cases)
+        assert list(got.columns[: len(cases.columns)]) == list(cases.columns)
+        pd.testing.assert_frame_equal(got[list(cases.columns)], cases)
+        assert (got["value"].astype(float) > 0).all()
+    assert (out / "fig_table_4_3_tolerance.png").exists()
+    assert (out / "fig_4_period_step.png").exists()
+    assert "Table 4.7: 80 values" in result.output

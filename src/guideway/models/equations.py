@@ -90,6 +90,8 @@ class LinearModel:
     absolute_damping: FloatArray  # (B, n, n), the inertial part of ``damping``
     input_stiffness: FloatArray  # (B, n, m)
     input_damping: FloatArray  # (B, n, m)
+    input_self_stiffness: FloatArray  # (B, m), stiffness between each suspension and guideway
+    input_self_damping: FloatArray  # (B, m), relative damping to the guideway
     translation: FloatArray  # (n,), q for a rigid unit lift of everything
     input_positions_m: FloatArray  # (m,), train-axis positions of the suspensions
     pad_lengths_m: FloatArray  # (m,), 0 for a point contact
@@ -214,6 +216,8 @@ def assemble(
     absolute = np.zeros((batch, n, n))
     k_g = np.zeros((batch, n, n_in))
     c_g = np.zeros((batch, n, n_in))
+    k_gg = np.zeros((batch, n_in))
+    c_gg = np.zeros((batch, n_in))
     translation = np.zeros(n)
 
     def values(c: int, getter: str) -> FloatArray:
@@ -245,6 +249,8 @@ def assemble(
                 absolute += b_a * bb
                 k_g[:, :, j] += k_s[:, :, 0] * body
                 c_g[:, :, j] += b_s[:, :, 0] * body
+                k_gg[:, j] = k_s[:, 0, 0]
+                c_gg[:, j] = b_s[:, 0, 0]
             else:  # body -- K_s, B_s -- module -- K_u, B_u -- guideway; B_a on the module
                 translation[iu] = 1.0
                 rel = body.copy()
@@ -262,6 +268,8 @@ def assemble(
                 absolute[:, iu, iu] += b_a1
                 k_g[:, iu, j] = k_u
                 c_g[:, iu, j] = b_u
+                k_gg[:, j] = k_u
+                c_gg[:, j] = b_u
             j += 1
 
     # outputs
@@ -358,6 +366,8 @@ def assemble(
         absolute_damping=absolute,
         input_stiffness=k_g,
         input_damping=c_g,
+        input_self_stiffness=k_gg,
+        input_self_damping=c_gg,
         translation=translation,
         input_positions_m=np.array(template.input_positions_m(), dtype=float),
         pad_lengths_m=pads,

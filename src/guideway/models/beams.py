@@ -1,0 +1,338 @@
+"""Flexible elevated guideway beams [NMI92 §5, App. B; MODEL_FLEX.md §1].
+
+Bernoulli-Euler beams ``EI y'''' + rho_a y_tt + b y_t = f(X, t)`` on piers, in modal
+coordinates ``y(X, t) = sum_m eta_m(t) Phi_m(X)`` with ``int_0^{L_b} Phi_m^2 dX = L_b`` (the
+normalisation of MODEL_FLEX.md, ``int_0^1 phi_m^2 dx = 1``) and modal damping ``zeta_m``::
+
+    rho_a L_b (eta_m'' + 2 zeta_m w_m eta_m' + w_m^2 eta_m) = int_0^{L_b} f Phi_m dX
+
+Deflection ``y`` is positive **downward** (the study's convention for deflection; the
+guideway surface elevation seen by a vehicle is lowered by ``y``).
+
+* :class:`Span` — span length and section properties; :meth:`Span.from_scales` from the
+  study's scales ``y* = 2 W L_s^3/(pi^4 EI)`` and ``f* = (pi/(2 L_s^2)) sqrt(EI/rho_a)``.
+* :class:`ContinuousBeam` — ``n_spans`` equal spans, pinned at both ends and continuous over
+  intermediate piers (rigid, or elastic with ``pier_stiffness_n_per_m``). One span uses the
+  closed form ``Phi = sqrt(2) sin(m pi X/L_s)``, ``w_m = m^2 2 pi f*``; otherwise modes are
+  computed (Hermite finite elements, consistent mass) and verified against the closed forms
+  of MODEL_FLEX.md §1 in the tests.
+* :class:`Guideway` — a chain of identical beams, one after the other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+import math
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from guideway.errors import GuidewayValueError, check_in_range, check_positive
+
+__all__ = ["BeamModes", "ContinuousBeam", "Guideway", "Span"]
+
+FloatArray = npt.NDArray[np.float64]
+
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class Span:
+    """One span: length ``L_s`` [m], bending stiffness ``EI`` [N m^2], mass per length
+    ``rho_a`` [kg/m], modal damping ratio ``zeta`` (0.02 in the study, MODEL_FLEX.md §1)."""
+
+    span_length_m: float = 25.0
+    bending_stiffness_n_m2: float
+    mass_per_length_kg_m: float
+    damping_ratio: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("span_length_m", "bending_stiffness_n_m2", "mass_per_length_kg_m"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        object.__setattr__(
+            self, "damping_ratio", check_in_range("damping_ratio", self.damping_ratio, 0.0, 1.0)
+        )
+
+    @classmethod
+    def from_scales(
+        cls,
+        *,
+        span_length_m: float,
+        y_star_m: float,
+        f_star_hz: float,
+        vehicle_weight_n: float,
+        damping_ratio: float = 0.02,
+    ) -> Span:
+        """The span whose scales are ``y*`` [m] for a vehicle of weight ``W`` [N] and ``f*`` [Hz]:
+        ``EI = 2 W L^3/(pi^4 y*)``, ``rho_a = EI (pi/(2 L^2 f*))^2``."""
+        length = check_positive("span_length_m", span_length_m)
+        ei = (
+            2.0
+            * check_positive("vehicle_weight_n", vehicle_weight_n)
+            * length**3
+            / (math.pi**4 * check_positive("y_star_m", y_star_m))
+        )
+        rho = ei * (math.pi / (2.0 * length**2 * check_positive("f_star_hz", f_star_hz))) ** 2
+        return cls(
+            span_length_m=length,
+            bending_stiffness_n_m2=ei,
+            mass_per_length_kg_m=rho,
+            damping_ratio=damping_ratio,
+        )
+
+    @property
+    def f_star_hz(self) -> float:
+        """First-mode frequency of the simply supported span [Hz]."""
+        return (math.pi / (2.0 * self.span_length_m**2)) * math.sqrt(
+            self.bending_stiffness_n_m2 / self.mass_per_length_kg_m
+        )
+
+    def y_star_m(self, vehicle_weight_n: float) -> float:
+        """Static scale ``y* = 2 W L_s^3 / (pi^4 EI)`` [m]."""
+        return (
+            2.0
+            * vehicle_weight_n
+            * self.span_length_m**3
+            / (math.pi**4 * self.bending_stiffness_n_m2)
+        )
+
+    def crossing_frequency_ratio(self, speed_m_per_s: float) -> float:
+        """``V_c = (v / L_s) / f*``."""
+        return speed_m_per_s / self.span_length_m / self.f_star_hz
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BeamModes:
+    """Natural frequencies [rad/s] and mode shapes of a beam of length ``length_m``.
+
+    ``shape(X)`` returns ``Phi_m(X)`` (n_modes, ...) with ``Phi = 0`` outside ``[0, L_b]``;
+    ``pad_average(X, L_p)`` returns ``(1/L_p) int_{X-L_p/2}^{X+L_p/2} Phi_m`` (point value
+    for ``L_p = 0``).
+    """
+
+    length_m: float
+    omega: FloatArray
+    damping_ratio: FloatArray
+    mass_per_length_kg_m: float
+    _closed_form_span: float | None = None
+    _nodes: FloatArray | None = None
+    _dofs: FloatArray | None = None  # (n_nodes, 2, n_modes): deflection and slope
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.omega.size)
+
+    def shape(self, x_m: npt.ArrayLike) -> FloatArray:
+        return self._evaluate(x_m, 0)
+
+    def slope(self, x_m: npt.ArrayLike) -> FloatArray:
+        """``dPhi_m/dX`` [1/m]."""
+        return self._evaluate(x_m, 1)
+
+    def curvature(self, x_m: npt.ArrayLike) -> FloatArray:
+        """``d^2 Phi_m/dX^2`` [1/m^2] (bending moment ``-EI y''``)."""
+        return self._evaluate(x_m, 2)
+
+    def _evaluate(self, x_m: npt.ArrayLike, derivative: int) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        inside = (x >= 0.0) & (x <= self.length_m)
+        if self._closed_form_span is not None:
+            m = np.arange(1, self.n_modes + 1).reshape((-1,) + (1,) * x.ndim)
+            k = m * np.pi / self._closed_form_span
+            arg = k * x[None]
+            if derivative == 0:
+                out = math.sqrt(2.0) * np.sin(arg)
+            elif derivative == 1:
+                out = math.sqrt(2.0) * k * np.cos(arg)
+            else:
+                out = -math.sqrt(2.0) * k**2 * np.sin(arg)
+            return np.asarray(np.where(inside[None], out, 0.0), dtype=float)
+        assert self._nodes is not None
+        assert self._dofs is not None
+        nodes = self._nodes
+        xc = np.clip(x, 0.0, self.length_m)
+        e = np.clip(np.searchsorted(nodes, xc, side="right") - 1, 0, nodes.size - 2)
+        h = nodes[e + 1] - nodes[e]
+        s = (xc - nodes[e]) / h
+        if derivative == 0:
+            n1, n2 = 1 - 3 * s**2 + 2 * s**3, h * (s - 2 * s**2 + s**3)
+            n3, n4 = 3 * s**2 - 2 * s**3, h * (-(s**2) + s**3)
+        elif derivative == 1:
+            n1, n2 = (-6 * s + 6 * s**2) / h, 1 - 4 * s + 3 * s**2
+            n3, n4 = (6 * s - 6 * s**2) / h, -2 * s + 3 * s**2
+        else:
+            n1, n2 = (-6 + 12 * s) / h**2, (-4 + 6 * s) / h
+            n3, n4 = (6 - 12 * s) / h**2, (-2 + 6 * s) / h
+        d = self._dofs
+        out = (
+            n1[None] * np.moveaxis(d[e, 0], -1, 0)
+            + n2[None] * np.moveaxis(d[e, 1], -1, 0)
+            + n3[None] * np.moveaxis(d[e + 1, 0], -1, 0)
+            + n4[None] * np.moveaxis(d[e + 1, 1], -1, 0)
+        )
+        return np.asarray(np.where(inside[None], out, 0.0), dtype=float)
+
+    def pad_slope(self, x_m: npt.ArrayLike, pad_length_m: float) -> FloatArray:
+        """``d/dX`` of :meth:`pad_average`: ``(Phi(X + L_p/2) - Phi(X - L_p/2)) / L_p``."""
+        x = np.asarray(x_m, dtype=float)
+        if pad_length_m <= 0.0:
+            return self.slope(x)
+        half = 0.5 * pad_length_m
+        return (self.shape(x + half) - self.shape(x - half)) / pad_length_m
+
+    def pad_average(self, x_m: npt.ArrayLike, pad_length_m: float) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        if pad_length_m <= 0.0:
+            return self.shape(x)
+        half = 0.5 * pad_length_m
+        if self._closed_form_span is not None:
+            span = self._closed_form_span
+            a = np.clip(x - half, 0.0, self.length_m)
+            b = np.clip(x + half, 0.0, self.length_m)
+            m = np.arange(1, self.n_modes + 1).reshape((-1,) + (1,) * x.ndim)
+            k = m * np.pi / span
+            val = math.sqrt(2.0) * (np.cos(k * a[None]) - np.cos(k * b[None])) / k
+            return np.asarray(val / pad_length_m, dtype=float)
+        # composite Gauss over 4 sub-intervals (the shapes are piecewise cubic)
+        total = np.zeros((self.n_modes, *x.shape))
+        edges = np.linspace(-half, half, 5)
+        for lo, hi in itertools.pairwise(edges):
+            mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            for gx, gw in zip(_GAUSS_X, _GAUSS_W, strict=True):
+                total += gw * rad * self.shape(x + mid + rad * gx)
+        return np.asarray(total / pad_length_m, dtype=float)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class ContinuousBeam:
+    """``n_spans`` equal spans continuous over intermediate piers, pinned at both ends.
+
+    Parameters
+    ----------
+    span
+        Section and length of every span.
+    n_spans
+        Number of spans (1: simply supported, closed-form modes).
+    n_modes
+        Modes retained.
+    pier_stiffness_n_per_m
+        Vertical stiffness of the intermediate piers/bearings [N/m]; None for rigid piers.
+    elements_per_span
+        Finite elements per span for computed modes (``n_spans > 1`` or elastic piers).
+    """
+
+    span: Span
+    n_spans: int = 1
+    n_modes: int = 8
+    pier_stiffness_n_per_m: float | None = None
+    elements_per_span: int = 32
+
+    def __post_init__(self) -> None:
+        for name, low in (("n_spans", 1), ("n_modes", 1), ("elements_per_span", 4)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise GuidewayValueError(name, value, f"must be an integer >= {low}")
+        if self.pier_stiffness_n_per_m is not None:
+            check_positive("pier_stiffness_n_per_m", self.pier_stiffness_n_per_m)
+
+    @property
+    def length_m(self) -> float:
+        return self.span.span_length_m * self.n_spans
+
+    def modes(self) -> BeamModes:
+        """Natural frequencies and shapes (cached per beam)."""
+        return _modes(self)
+
+
+@functools.lru_cache(maxsize=64)
+def _modes(beam: ContinuousBeam) -> BeamModes:
+    span = beam.span
+    ei, rho, length = span.bending_stiffness_n_m2, span.mass_per_length_kg_m, span.span_length_m
+    zeta = np.full(beam.n_modes, span.damping_ratio)
+    if beam.n_spans == 1 and beam.pier_stiffness_n_per_m is None:
+        m = np.arange(1, beam.n_modes + 1)
+        omega = np.asarray((m * np.pi / length) ** 2 * math.sqrt(ei / rho), dtype=float)
+        return BeamModes(
+            length_m=length, omega=omega, damping_ratio=zeta, mass_per_length_kg_m=rho,
+            _closed_form_span=length,
+        )  # fmt: skip
+    n_el = beam.elements_per_span * beam.n_spans
+    nodes = np.linspace(0.0, beam.length_m, n_el + 1)
+    h = nodes[1] - nodes[0]
+    ke = (ei / h**3) * np.array(
+        [[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+         [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
+    )  # fmt: skip
+    me = (rho * h / 420) * np.array(
+        [[156, 22 * h, 54, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+         [54, 13 * h, 156, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]]
+    )  # fmt: skip
+    n_dof = 2 * (n_el + 1)
+    k_glob = np.zeros((n_dof, n_dof))
+    m_glob = np.zeros((n_dof, n_dof))
+    for e in range(n_el):
+        idx = slice(2 * e, 2 * e + 4)
+        k_glob[idx, idx] += ke
+        m_glob[idx, idx] += me
+    pier_nodes = [s * beam.elements_per_span for s in range(beam.n_spans + 1)]
+    fixed = [2 * pier_nodes[0], 2 * pier_nodes[-1]]
+    for p in pier_nodes[1:-1]:
+        if beam.pier_stiffness_n_per_m is None:
+            fixed.append(2 * p)
+        else:
+            k_glob[2 * p, 2 * p] += beam.pier_stiffness_n_per_m
+    free = np.setdiff1d(np.arange(n_dof), fixed)
+    n_modes = min(beam.n_modes, free.size)
+    vals, vecs = scipy.linalg.eigh(
+        k_glob[np.ix_(free, free)], m_glob[np.ix_(free, free)], subset_by_index=[0, n_modes - 1]
+    )
+    full = np.zeros((n_dof, n_modes))
+    full[free] = vecs
+    # normalise: int Phi^2 dX = L_b  <=>  phi^T M phi = rho L_b
+    norm = np.sqrt(np.einsum("im,ij,jm->m", full, m_glob, full) / (rho * beam.length_m))
+    full /= norm
+    # a sign convention: positive deflection at the first interior quarter point
+    dofs = full.reshape(n_el + 1, 2, n_modes)
+    probe = dofs[max(1, beam.elements_per_span // 4), 0]
+    dofs = dofs * np.where(probe < 0, -1.0, 1.0)[None, None, :]
+    return BeamModes(
+        length_m=beam.length_m,
+        omega=np.sqrt(np.maximum(vals, 0.0)),
+        damping_ratio=zeta[:n_modes],
+        mass_per_length_kg_m=rho,
+        _nodes=nodes,
+        _dofs=dofs,
+    )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class Guideway:
+    """A chain of ``n_beams`` identical beams, the first starting at ``start_m``."""
+
+    beam: ContinuousBeam
+    n_beams: int = 10
+    start_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, int) or self.n_beams < 1:
+            raise GuidewayValueError("n_beams", self.n_beams, "must be an integer >= 1")
+
+    @property
+    def length_m(self) -> float:
+        return self.beam.length_m * self.n_beams
+
+    @property
+    def end_m(self) -> float:
+        return self.start_m + self.length_m
+
+    def beam_starts_m(self) -> FloatArray:
+        return np.asarray(self.start_m + self.beam.length_m * np.arange(self.n_beams), dtype=float)
+
+    def midspans_m(self) -> FloatArray:
+        """Midspan positions of every span of the chain [m]."""
+        span = self.beam.span.span_length_m
+        n = self.beam.n_spans * self.n_beams
+        return np.asarray(self.start_m + span * (np.arange(n) + 0.5), dtype=float)

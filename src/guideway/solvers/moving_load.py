@@ -1,0 +1,155 @@
+"""Prescribed moving loads on a flexible guideway (no vehicle dynamics) [NMI92 Figs. 5.1, 5.2].
+
+Loads travel at speed ``v``: a point force ``F`` (``length_m = 0``) or a uniform
+"pressure" load of intensity ``F / L_p`` over a length ``L_p``. Each mode of each beam of
+the chain obeys ::
+
+    rho_a L_b (eta'' + 2 zeta w eta' + w^2 eta) = sum_loads F * avg_{pad} Phi_m
+
+with the pad average of :class:`~guideway.models.beams.BeamModes` (exact for the closed-form
+span, composite Gauss for computed modes). The modal equations are integrated with the
+exact first-order-hold discretisation of :func:`guideway.solvers.time_domain.discretise`
+on a fixed step (second order in the step; converged to 1e-6 against the closed-form
+solution of [Fryba] in the tests).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+import numpy.typing as npt
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, check_finite, check_nonnegative, check_positive
+from guideway.models.beams import Guideway
+from guideway.solvers.time_domain import discretise
+
+__all__ = ["MovingLoad", "MovingLoadSolver", "pressure_load_max_deflection"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class MovingLoad:
+    """A downward force ``force_n`` [N] spread uniformly over ``length_m`` (0: a point),
+    its centre at ``position_m`` at ``t = 0``."""
+
+    force_n: float
+    position_m: float = 0.0
+    length_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "force_n", check_finite("force_n", self.force_n))
+        object.__setattr__(self, "position_m", check_finite("position_m", self.position_m))
+        object.__setattr__(self, "length_m", check_nonnegative("length_m", self.length_m))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class MovingLoadSolver:
+    """Beam response to prescribed moving loads on a fixed step ``time_step_s`` (default
+    ``1/(40 f_max)`` of the highest retained mode, and at most 1/2000 of the run)."""
+
+    time_step_s: float | None = None
+
+    def solve(
+        self,
+        guideway: Guideway,
+        loads: Sequence[MovingLoad],
+        *,
+        speed_m_per_s: float,
+        duration_s: float,
+        points_m: Sequence[float] | None = None,
+    ) -> xr.Dataset:
+        """Deflection [m, down] at ``points_m`` (default: every midspan) over time."""
+        if not loads:
+            raise GuidewayValueError("loads", loads, "needs at least one load")
+        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        duration = check_positive("duration_s", duration_s)
+        modes = guideway.beam.modes()
+        dt = self.time_step_s or default_time_step(guideway, speed, duration)
+        check_positive("time_step_s", dt)
+        t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
+        starts = guideway.beam_starts_m()
+        n_b, n_m = starts.size, modes.n_modes
+        # generalised forces Q[t, beam, mode]
+        q = np.zeros((t.size, n_b, n_m))
+        for load in loads:
+            x = load.position_m + speed * t
+            for j, x0 in enumerate(starts):
+                q[:, j, :] += load.force_n * modes.pad_average(x - x0, load.length_m).T
+        eta = integrate_modes(modes, q, dt)
+        pts = np.asarray(guideway.midspans_m() if points_m is None else points_m, dtype=float)
+        defl = np.zeros((t.size, pts.size))
+        for j, x0 in enumerate(starts):
+            defl += eta[:, j, :] @ modes.shape(pts - x0)
+        return xr.Dataset(
+            {"deflection": (("time", "location"), defl, {"units": "m", "sign": "down positive"})},
+            coords={"time": ("time", t, {"units": "s"}), "location_m": ("location", pts)},
+            attrs={"speed_m_per_s": speed, "time_step_s": dt},
+        )
+
+
+def default_time_step(guideway: Guideway, speed: float, duration: float) -> float:
+    """A step that resolves the lower modes' dynamics and the spatial variation of every
+    retained mode as the load crosses a span (higher modes respond quasi-statically, which
+    the exact discretisation reproduces at any step)."""
+    modes = guideway.beam.modes()
+    f_low = float(modes.omega[min(3, modes.n_modes - 1)]) / (2 * np.pi)
+    per_span = max(1, modes.n_modes // guideway.beam.n_spans)
+    crossing = guideway.beam.span.span_length_m / speed
+    return min(1.0 / (40.0 * f_low), crossing / (40.0 * per_span), duration / 500.0)
+
+
+def integrate_modes(modes: object, forces: FloatArray, dt: float) -> FloatArray:
+    """Modal coordinates ``eta`` (T, beams, modes) from rest under generalised forces
+    ``forces`` (same shape), exact first-order hold per mode."""
+    omega = modes.omega  # type: ignore[attr-defined]
+    zeta = modes.damping_ratio  # type: ignore[attr-defined]
+    modal_mass = modes.mass_per_length_kg_m * modes.length_m  # type: ignore[attr-defined]
+    n_m = omega.size
+    phis = np.zeros((n_m, 2, 2))
+    g0s = np.zeros((n_m, 2))
+    g1s = np.zeros((n_m, 2))
+    for m in range(n_m):
+        a = np.array([[0.0, 1.0], [-(omega[m] ** 2), -2 * zeta[m] * omega[m]]])
+        b = np.array([[0.0], [1.0 / modal_mass]])
+        phi, g0, g1 = discretise(a, b, dt)
+        phis[m], g0s[m], g1s[m] = phi, g0[:, 0], g1[:, 0]
+    forcing = forces[:-1, :, :, None] * g0s + forces[1:, :, :, None] * g1s  # (T-1, B, M, 2)
+    state = np.zeros((*forces.shape[1:], 2))
+    eta = np.zeros(forces.shape)
+    for i in range(forces.shape[0] - 1):
+        state = np.einsum("mij,bmj->bmi", phis, state) + forcing[i]
+        eta[i + 1] = state[..., 0]
+    return eta
+
+
+def pressure_load_max_deflection(
+    guideway: Guideway,
+    *,
+    load_length_over_span: float,
+    crossing_frequency_ratio: float,
+    vehicle_weight_n: float,
+    point_m: float | None = None,
+) -> float:
+    """Largest deflection over ``y*`` at ``point_m`` (default: middle of the first span) for a
+    uniform load of intensity ``W / L_s`` and length ``L_p`` crossing at ``V_c``
+    [NMI92 Figs. 5.1, 5.2]; the load enters the beam from the left and leaves it."""
+    span = guideway.beam.span
+    length = check_positive("load_length_over_span", load_length_over_span) * span.span_length_m
+    vc = check_positive("crossing_frequency_ratio", crossing_frequency_ratio)
+    speed = vc * span.f_star_hz * span.span_length_m
+    force = vehicle_weight_n * length / span.span_length_m
+    start = guideway.start_m - 0.5 * length
+    travel = guideway.length_m + length
+    point = guideway.start_m + 0.5 * span.span_length_m if point_m is None else point_m
+    res = MovingLoadSolver().solve(
+        guideway,
+        [MovingLoad(force_n=force, position_m=start, length_m=length)],
+        speed_m_per_s=speed,
+        duration_s=travel / speed,
+        points_m=[point],
+    )
+    return float(res.deflection.max()) / span.y_star_m(vehicle_weight_n)

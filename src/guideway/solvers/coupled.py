@@ -39,6 +39,7 @@ from guideway.models.equations import LinearModel, assemble
 from guideway.models.vehicle import Car, Train, as_train
 from guideway.solvers.random import system_poles
 from guideway.solvers.results import outputs_to_dataset
+from guideway.solvers.time_domain import pad_gradients, pad_inputs
 
 __all__ = ["CoupledResponse", "CoupledSolver", "static_reactions"]
 
@@ -205,9 +206,10 @@ class CoupledSolver:
             if irregularity is None:
                 z = np.zeros_like(x)
                 zd = np.zeros_like(x)
-            else:
-                z = np.asarray(irregularity.elevation(x), dtype=float)
-                zd = speed * np.asarray(irregularity.gradient(x), dtype=float)
+            else:  # pad-averaged, as on a rigid guideway
+                train_x = np.asarray(origin0 + speed * chunk_t, dtype=np.float64)
+                z = pad_inputs(irregularity, model, train_x)
+                zd = speed * pad_gradients(irregularity, model, train_x)
             return p, dp, z, zd
 
         def system(

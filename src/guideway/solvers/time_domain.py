@@ -42,6 +42,8 @@ __all__ = [
     "TimeResponse",
     "discretise",
     "input_state_space",
+    "pad_gradients",
+    "pad_inputs",
     "periodic_steady_state",
     "simulate",
 ]
@@ -197,8 +199,8 @@ def simulate(
     phi, g0, g1 = discretise(a, b, dt)
     x_train = np.asarray(start_m + speed * t, dtype=np.float64)
     eps = 1e-9 * dt * speed
-    u_right = _inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
-    u_left = _inputs(profile, model, x_train - eps)  # u(t_n-)
+    u_right = pad_inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
+    u_left = pad_inputs(profile, model, x_train - eps)  # u(t_n-)
     forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
     n = model.n_dof
     x = np.zeros((t.size, 2 * n))
@@ -211,8 +213,8 @@ def simulate(
         x[0] = initial_state
     for i in range(t.size - 1):
         x[i + 1] = phi @ x[i] + forcing[i]
-    rate_right = speed * _slopes(profile, model, x_train + eps)
-    rate_left = speed * _slopes(profile, model, x_train - eps)
+    rate_right = speed * pad_gradients(profile, model, x_train + eps)
+    rate_left = speed * pad_gradients(profile, model, x_train - eps)
     y_right = x @ c_out.T + u_right @ d_out.T + rate_right @ e_out.T
     y_left = x @ c_out.T + u_left @ d_out.T + rate_left @ e_out.T
 
@@ -254,7 +256,7 @@ def periodic_steady_state(
     return simulate(model, profile, speed, t, initial_state=x0, design=design)
 
 
-def _slopes(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+def pad_gradients(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
     """``dz/dx`` under every suspension, jumps excluded (pad average where pads are finite)."""
     x = x_train[:, None] + model.input_positions_m[None, :]
     slope = getattr(profile, "gradient", None)
@@ -268,7 +270,7 @@ def _slopes(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray
     return s
 
 
-def _inputs(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+def pad_inputs(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
     """Elevation under every suspension (pad-averaged where pads are finite)."""
     x = x_train[:, None] + model.input_positions_m[None, :]
     u = np.asarray(profile.elevation(x), dtype=float)

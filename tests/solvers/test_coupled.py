@@ -1,0 +1,141 @@
+"""Coupled solver: agreement with the moving-load and rigid-guideway solvers, convergence,
+linearity, streaming metrics and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import guideway as gw
+from guideway.errors import GuidewayValueError, SolverError
+from guideway.models.beams import ContinuousBeam, Guideway, Span
+from guideway.models.equations import assemble
+from guideway.models.span_profiles import CamberProfile
+from guideway.solvers.coupled import CoupledSolver, static_reactions
+from guideway.solvers.moving_load import MovingLoad, MovingLoadSolver
+from guideway.solvers.time_domain import TimeDomainSolver
+from tests.validation.test_flexible_guideway import W, six_suspension_car, study_span
+
+V = 125.0
+
+
+def two_suspension_car() -> gw.Car:
+    design = gw.SuspensionDesign(
+        model=gw.SuspensionModel.IV, f_s_hz=1.0, zeta_s=0.25, f_u_hz=3.5, zeta_u=0.25,
+        zeta_a=0.25, mass_ratio=0.25,
+    )  # fmt: skip
+    sprung = 0.75 * 53_840.0
+    return gw.Car.with_equal_shares(
+        design=design, sprung_mass=sprung, positions_m=[10.625, -10.625],
+        pitch_inertia=0.0576 * sprung * 625.0, pad_length_m=3.75,
+    )  # fmt: skip
+
+
+def test_uncoupled_run_equals_the_moving_load_solver():
+    car = two_suspension_car()
+    guideway = Guideway(beam=ContinuousBeam(span=study_span(0.01, 6.7), n_modes=5), n_beams=3)
+    dt = 2e-5
+    res = CoupledSolver(coupling=False, time_step_s=dt).solve(car, guideway, speed_m_per_s=V)
+    model = assemble(car)
+    weights = static_reactions(model, 9.81)
+    np.testing.assert_allclose(weights.sum(), car.total_mass * 9.81, rtol=1e-12)
+    t = res.history.time.values
+    x0 = float(res.history.train_position_m[0])
+    loads = [MovingLoad(force_n=w, position_m=x0 + x, length_m=3.75)
+             for w, x in zip(weights, model.input_positions_m, strict=True)]  # fmt: skip
+    ref = MovingLoadSolver(time_step_s=dt).solve(
+        guideway, loads, speed_m_per_s=V, duration_s=float(t[-1]) + 1e-12
+    )
+    got = res.history.deflection.values
+    want = ref.deflection.values[: got.shape[0]]
+    np.testing.assert_allclose(got, want, atol=1e-4 * np.abs(want).max())
+
+
+def test_a_very_stiff_guideway_is_the_rigid_one():
+    car = two_suspension_car()
+    span = Span.from_scales(span_length_m=25.0, y_star_m=1e-6, f_star_hz=40.0, vehicle_weight_n=W)
+    guideway = Guideway(beam=ContinuousBeam(span=span, n_modes=3), n_beams=6)
+    camber = CamberProfile(camber_m=0.005)
+    res = CoupledSolver(time_step_s=1e-4).solve(car, guideway, speed_m_per_s=V, irregularity=camber)
+    hist = res.history
+    x = hist.train_position_m.values
+    window = (x >= 4 * 25.0) & (x < 5 * 25.0)
+    rms_flex = np.sqrt((hist.acceleration.values[window] ** 2).mean(axis=0))
+    t0 = float(hist.time.values[window][0])
+    start = float(x[0])
+    rigid = TimeDomainSolver(time_step_s=1e-4).solve(
+        car, profile=camber, speed_m_per_s=V, duration_s=float(hist.time[-1]), start_m=start
+    )
+    rms_rigid = rigid.rms(start_s=t0, end_s=t0 + 0.2).acceleration.values
+    np.testing.assert_allclose(rms_flex, rms_rigid, rtol=5e-3)
+
+
+@pytest.fixture(scope="module")
+def reference_run():
+    guideway = Guideway(beam=ContinuousBeam(span=study_span(0.01, 6.7), n_modes=6), n_beams=4)
+    res = CoupledSolver(time_step_s=1e-4).solve(six_suspension_car(), guideway, speed_m_per_s=V)
+    return guideway, res
+
+
+def test_convergence_in_time_step_and_modes(reference_run):
+    guideway, fine = reference_run
+    coarse = CoupledSolver(time_step_s=2e-4).solve(six_suspension_car(), guideway, speed_m_per_s=V)
+    np.testing.assert_allclose(coarse.max_deflection_m, fine.max_deflection_m, rtol=1e-3)
+    np.testing.assert_allclose(coarse.rms.acceleration, fine.rms.acceleration, rtol=2e-3)
+    fewer = Guideway(beam=ContinuousBeam(span=study_span(0.01, 6.7), n_modes=3), n_beams=4)
+    res3 = CoupledSolver(time_step_s=1e-4).solve(six_suspension_car(), fewer, speed_m_per_s=V)
+    np.testing.assert_allclose(res3.max_deflection_m, fine.max_deflection_m, rtol=1e-2)
+    np.testing.assert_allclose(res3.rms.acceleration, fine.rms.acceleration, rtol=2e-2)
+
+
+def test_metrics_without_history_are_the_same(reference_run):
+    guideway, full = reference_run
+    lean = CoupledSolver(time_step_s=1e-4, store_history=False).solve(
+        six_suspension_car(), guideway, speed_m_per_s=V
+    )
+    assert lean.history is None
+    np.testing.assert_allclose(lean.rms.acceleration, full.rms.acceleration, rtol=1e-12)
+    np.testing.assert_allclose(lean.max_deflection_m, full.max_deflection_m, rtol=1e-12)
+    assert np.all(full.max_moment_n_m.values > 0)
+
+
+def test_linearity_in_irregularity_amplitude_with_weight_separated():
+    car = two_suspension_car()
+    guideway = Guideway(beam=ContinuousBeam(span=study_span(0.01, 6.7), n_modes=4), n_beams=3)
+    solver = CoupledSolver(time_step_s=2e-4)
+    base = solver.solve(car, guideway, speed_m_per_s=V).history
+    runs = [solver.solve(car, guideway, speed_m_per_s=V, irregularity=CamberProfile(camber_m=a)).history
+            for a in (0.002, 0.006)]  # fmt: skip
+    d1 = runs[0].acceleration.values - base.acceleration.values
+    d3 = runs[1].acceleration.values - base.acceleration.values
+    np.testing.assert_allclose(d3, 3.0 * d1, atol=1e-9 * np.abs(d3).max())
+    g1 = runs[0].deflection.values - base.deflection.values
+    g3 = runs[1].deflection.values - base.deflection.values
+    np.testing.assert_allclose(g3, 3.0 * g1, atol=1e-9 * np.abs(g3).max())
+
+
+def test_bad_input():
+    car = two_suspension_car()
+    guideway = Guideway(beam=ContinuousBeam(span=study_span(), n_modes=4), n_beams=2)
+    with pytest.raises(GuidewayValueError, match="run_in_m"):
+        CoupledSolver().solve(car, guideway, speed_m_per_s=V, run_in_m=5.0)
+    with pytest.raises(GuidewayValueError, match="span_length_m"):
+        Span(span_length_m=0.0, bending_stiffness_n_m2=1e10, mass_per_length_kg_m=2400.0)
+    with pytest.raises(GuidewayValueError, match="damping_ratio"):
+        Span(
+            span_length_m=25.0,
+            bending_stiffness_n_m2=1e10,
+            mass_per_length_kg_m=2400.0,
+            damping_ratio=-0.01,
+        )
+    with pytest.raises(GuidewayValueError, match="n_modes"):
+        ContinuousBeam(span=study_span(), n_modes=0)
+    with pytest.raises(GuidewayValueError, match="n_beams"):
+        Guideway(beam=ContinuousBeam(span=study_span()), n_beams=0)
+    undamped = gw.SuspensionDesign(
+        model=gw.SuspensionModel.II, f_s_hz=1.0, f_u_hz=3.5, mass_ratio=0.25
+    )
+    bad = gw.Car.with_equal_shares(design=undamped, sprung_mass=4e4, positions_m=[10, -10],
+                                   pitch_inertia=1e6, pad_length_m=3.75)  # fmt: skip
+    with pytest.raises(SolverError, match="undamped"):
+        CoupledSolver().solve(bad, guideway, speed_m_per_s=V)

@@ -90,8 +90,10 @@ class CoupledSolver:
     Parameters
     ----------
     time_step_s
-        Fixed step [s]; default 1/40 of the period of the fourth beam mode or of the
-        vehicle's highest mode, whichever is shorter, and at most 1/200 of a span crossing.
+        Fixed step [s]; default 1/40 of the period of the second beam mode or of the
+        vehicle's highest mode, whichever is shorter, and at most 1/200 of a span crossing
+        (higher beam modes respond quasi-statically; the trapezoidal rule is stable for
+        them at any step, and the tests check convergence in the step).
     coupling
         False: beams carry the static weights only; the vehicle rides a rigid guideway.
     store_history
@@ -152,7 +154,7 @@ class CoupledSolver:
         else:
             duration = check_positive("duration_s", duration_s)
         f_vehicle = float(np.abs(poles).max()) / (2 * np.pi)
-        f_beam = float(modes.omega[min(3, modes.n_modes - 1)]) / (2 * np.pi)
+        f_beam = float(modes.omega[min(1, modes.n_modes - 1)]) / (2 * np.pi)
         dt = self.time_step_s or min(
             1.0 / (40.0 * max(f_vehicle, f_beam)), span.span_length_m / (200.0 * speed)
         )
@@ -178,9 +180,6 @@ class CoupledSolver:
         mb = np.full(nbm, modal_mass)
         cb = np.tile(2 * modes.damping_ratio * modes.omega * modal_mass, nb)
         kb = np.tile(modes.omega**2 * modal_mass, nb)
-        m_tot = np.zeros((n, n))
-        m_tot[:nv, :nv] = mv
-        m_tot[nv:, nv:] = np.diag(mb)
 
         midspans = guideway.midspans_m()
         mid_shape = np.zeros((midspans.size, nbm))
@@ -198,11 +197,12 @@ class CoupledSolver:
             x = origin0 + speed * chunk_t[:, None] + x_in[None, :]  # (T, m)
             p = np.zeros((chunk_t.size, nbm, m_in))
             dp = np.zeros_like(p)
-            for j, x0 in enumerate(starts):
-                sl = slice(j * nm, (j + 1) * nm)
-                for k in range(m_in):
-                    p[:, sl, k] = modes.pad_average(x[:, k] - x0, pads[k]).T
-                    dp[:, sl, k] = modes.pad_slope(x[:, k] - x0, pads[k]).T
+            for pad in np.unique(pads):
+                cols = np.flatnonzero(pads == pad)
+                for j, x0 in enumerate(starts):
+                    sl = slice(j * nm, (j + 1) * nm)
+                    p[:, sl, cols] = np.moveaxis(modes.pad_average(x[:, cols] - x0, pad), 0, 1)
+                    dp[:, sl, cols] = np.moveaxis(modes.pad_slope(x[:, cols] - x0, pad), 0, 1)
             if irregularity is None:
                 z = np.zeros_like(x)
                 zd = np.zeros_like(x)
@@ -211,29 +211,6 @@ class CoupledSolver:
                 z = pad_inputs(irregularity, model, train_x)
                 zd = speed * pad_gradients(irregularity, model, train_x)
             return p, dp, z, zd
-
-        def system(
-            p: FloatArray, dp: FloatArray, z: FloatArray, zd: FloatArray
-        ) -> tuple[FloatArray, ...]:
-            c_tot = np.zeros((n, n))
-            k_tot = np.zeros((n, n))
-            c_tot[:nv, :nv] = cv
-            k_tot[:nv, :nv] = kv
-            c_tot[nv:, nv:] = np.diag(cb)
-            k_tot[nv:, nv:] = np.diag(kb)
-            f = np.zeros(n)
-            f[:nv] = kg @ z + cg @ zd
-            if self.coupling:
-                c_tot[:nv, nv:] = cg @ p.T
-                k_tot[:nv, nv:] = kg @ p.T + speed * cg @ dp.T
-                c_tot[nv:, :nv] = p @ cg.T
-                k_tot[nv:, :nv] = p @ kg.T
-                c_tot[nv:, nv:] += (p * cgg) @ p.T
-                k_tot[nv:, nv:] += (p * kgg) @ p.T + speed * (p * cgg) @ dp.T
-                f[nv:] = p @ (weights + kgg * z + cgg * zd)
-            else:
-                f[nv:] = p @ weights
-            return c_tot, k_tot, f
 
         def outputs(r: FloatArray, rd: FloatArray, rdd: FloatArray, p: FloatArray, dp: FloatArray,
                     z: FloatArray, zd: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
@@ -250,8 +227,48 @@ class CoupledSolver:
         p0, dp0, z0, zd0 = (a[0] for a in operators(t[:1]))
         if irregularity is not None:
             r[:nv] = np.linalg.solve(kv, kg @ z0)
-        c0, k0, f0 = system(p0, dp0, z0, zd0)
-        rdd: FloatArray = np.linalg.solve(m_tot, f0 - c0 @ rd - k0 @ r)
+
+        def accelerations(
+            p: FloatArray, dp: FloatArray, z: FloatArray, zd: FloatArray,
+            d: FloatArray, v: FloatArray, *, newmark: bool,
+        ) -> FloatArray:  # fmt: skip
+            """Accelerations at the new step given predicted displacements ``d`` and velocities
+            ``v`` (Newmark), or the true ones for ``newmark=False`` (the initial step). Beam
+            modes not under a pad are uncoupled: their equations are diagonal."""
+            h_c = gamma * dt if newmark else 0.0
+            h_k = beta * dt * dt if newmark else 0.0
+            out = np.empty(n)
+            f_beam = p @ weights if not self.coupling else np.zeros(nbm)
+            rows = np.flatnonzero(np.any(p != 0.0, axis=1)) if self.coupling else np.zeros(0, int)
+            free = np.ones(nbm, dtype=bool)
+            free[rows] = False
+            diag = mb + h_c * cb + h_k * kb
+            rhs_b = f_beam - cb * v[nv:] - kb * d[nv:]
+            out[nv:][free] = rhs_b[free] / diag[free]
+            pa, dpa = p[rows], dp[rows]
+            na = rows.size
+            size = nv + na
+            c_red = np.zeros((size, size))
+            k_red = np.zeros((size, size))
+            m_red = np.zeros((size, size))
+            c_red[:nv, :nv], k_red[:nv, :nv], m_red[:nv, :nv] = cv, kv, mv
+            f_red = np.empty(size)
+            f_red[:nv] = kg @ z + cg @ zd
+            if na:
+                c_red[:nv, nv:] = cg @ pa.T
+                k_red[:nv, nv:] = kg @ pa.T + speed * cg @ dpa.T
+                c_red[nv:, :nv] = pa @ cg.T
+                k_red[nv:, :nv] = pa @ kg.T
+                c_red[nv:, nv:] = np.diag(cb[rows]) + (pa * cgg) @ pa.T
+                k_red[nv:, nv:] = np.diag(kb[rows]) + (pa * kgg) @ pa.T + speed * (pa * cgg) @ dpa.T
+                m_red[nv:, nv:] = np.diag(mb[rows])
+                f_red[nv:] = pa @ (weights + kgg * z + cgg * zd)
+            sel = np.concatenate([np.arange(nv), nv + rows])
+            lhs = m_red + h_c * c_red + h_k * k_red
+            out[sel] = np.linalg.solve(lhs, f_red - c_red @ v[sel] - k_red @ d[sel])
+            return out
+
+        rdd: FloatArray = accelerations(p0, dp0, z0, zd0, r, rd, newmark=False)
         p_out = len(model.outputs)
         sum_sq = np.zeros(p_out)
         peak = np.zeros(p_out)
@@ -283,11 +300,11 @@ class CoupledSolver:
             idx = np.arange(c0_, min(c0_ + _CHUNK, t.size))
             ps, dps, zs, zds = operators(t[idx])
             for local, i in enumerate(idx):
-                c1, k1, f1 = system(ps[local], dps[local], zs[local], zds[local])
-                lhs = m_tot + gamma * dt * c1 + beta * dt * dt * k1
                 pred_d = r + dt * rd + (0.5 - beta) * dt * dt * rdd
                 pred_v = rd + (1 - gamma) * dt * rdd
-                rdd = np.linalg.solve(lhs, f1 - c1 @ pred_v - k1 @ pred_d)
+                rdd = accelerations(
+                    ps[local], dps[local], zs[local], zds[local], pred_d, pred_v, newmark=True
+                )
                 r = pred_d + beta * dt * dt * rdd
                 rd = pred_v + gamma * dt * rdd
                 y, force = outputs(r, rd, rdd, ps[local], dps[local], zs[local], zds[local])

@@ -44,6 +44,8 @@ def write_reference_study(
     for name, df in result.tables.items():
         _table_file(df).to_csv(out / f"table_{name.replace('.', '_')}.csv", index=False)
         df.to_csv(out / f"comparison_{name.replace('.', '_')}.csv", index=False)
+    for stem, frame in result.flexible.items():
+        frame.to_csv(out / f"{stem}.csv", index=False)
     result.summary.to_csv(out / "summary.csv", index=False)
     result.tradeoff.to_csv(out / "fig_3_1_tradeoff.csv", index=False)
     result.spectra.to_csv(out / "fig_3_2_third_octave.csv", index=False)
@@ -69,6 +71,15 @@ def write_reference_study(
                         ),
                     )
                 )
+        from guideway.plots.flexible import plot_pressure_figure, plot_section_5_3
+
+        for stem, label in (("fig_5_1", "single span"), ("fig_5_2", "two-span beam")):
+            if stem in result.flexible:
+                drawn.append(
+                    (f"{stem}.png", plot_pressure_figure(result.flexible[stem], title=label))
+                )
+        if "section_5_3" in result.flexible:
+            drawn.append(("fig_section_5_3.png", plot_section_5_3(result.flexible["section_5_3"])))
         if any(t in result.tables for t in ("4.1", "4.4", "4.7")):
             drawn.append(("fig_4_period_step.png", _period_figure()))
         for name, (fig, _) in drawn:

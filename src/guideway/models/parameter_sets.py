@@ -182,3 +182,49 @@ PH_TABLE_1 = PHDesignExample()
 
 def positions_label(positions: Sequence[float]) -> str:
     return ", ".join(f"{x:+g}" for x in positions)
+
+
+# --- [NMI92 §5] flexible guideway study (MODEL_FLEX.md §3) ---------------------------------
+
+#: vehicle of [NMI92 Table 5.2] (body plus magnets) [kg]
+NMI92_FLEX_VEHICLE_MASS_KG = 53_840.0
+#: span length, pad length (L_p/L_s = 0.15), beam mass per length implied by the f* of
+#: Table 5.2 (MODEL_FLEX.md §3, established)
+NMI92_FLEX_SPAN_M = 25.0
+NMI92_FLEX_PAD_M = 0.15 * 25.0
+NMI92_FLEX_BEAM_MASS_KG_M = 2400.0
+#: (y* [m], f* [Hz]) of the spans of [NMI92 Table 5.2]
+NMI92_FLEX_SPANS = ((0.005, 9.4), (0.010, 6.7), (0.015, 5.4), (0.025, 4.2))
+
+
+def nmi92_flex_design(model: str, f_u_hz: float) -> SuspensionDesign:
+    """[NMI92 Table 5.2] suspensions: ``f_s = 1 Hz``, ``zeta_s = 0.25``, mass ratio 0.25;
+    Model II (``zeta_u = zeta_a = 0``) or Model IV (``zeta_u = zeta_a = 0.25``)."""
+    m = SuspensionModel.parse(model)
+    if m not in (SuspensionModel.II, SuspensionModel.IV):
+        raise GuidewayValueError("model", model, "the study uses Model II or IV")
+    extra = 0.25 if m is SuspensionModel.IV else 0.0
+    return SuspensionDesign(
+        model=m, f_s_hz=1.0, zeta_s=0.25, f_u_hz=f_u_hz, zeta_u=extra, zeta_a=extra, mass_ratio=0.25
+    )
+
+
+def nmi92_flex_car(design: SuspensionDesign, n_suspensions: int = 6) -> Car:
+    """The 25 m car of [NMI92 Table 5.1/5.2]: ``I_v = 0.0576 m_s L_v^2``, 3.75 m pads; six
+    suspensions 4.25 m apart or two 21.25 m apart."""
+    sprung = NMI92_FLEX_VEHICLE_MASS_KG * (1.0 - (design.mass_ratio or 0.0))
+    if n_suspensions == 6:
+        positions: tuple[float, ...] = (10.625, 6.375, 2.125, -2.125, -6.375, -10.625)
+    elif n_suspensions == 2:
+        positions = (10.625, -10.625)
+    else:
+        raise GuidewayValueError("n_suspensions", n_suspensions, "must be 2 or 6")
+    return Car.with_equal_shares(
+        design=design,
+        sprung_mass=sprung,
+        positions_m=positions,
+        pitch_inertia=0.0576 * sprung * NMI92_FLEX_SPAN_M**2,
+        pad_length_m=NMI92_FLEX_PAD_M,
+        length_m=NMI92_FLEX_SPAN_M,
+        name=f"NMI92 flex car {design.model} f_u={design.f_u_hz:g}",
+    )

@@ -1,4 +1,5 @@
-"""The built-in reference study: [NMI92] Tables 1.1 and 3.1-3.4 and the [PH] c.g.-offset modes.
+"""The built-in reference study: [NMI92] Tables 1.1, 3.1-3.4, 4.1-4.9, §5 (Figs. 5.1, 5.2,
+§5.3, Table 5.3) and the [PH] c.g.-offset modes.
 
 Every row of ``guideway/data/cases/table_X_Y.csv`` (the rows the study publishes) is
 recomputed from the model; published values shipped in ``guideway/data/published`` are
@@ -42,6 +43,7 @@ from guideway.solvers.periodic import PeriodicSteadyStateSolver
 from guideway.solvers.random import RandomResponseSolver
 from guideway.solvers.results import select_location
 from guideway.studies.families import third_octave_spectra, tradeoff_family
+from guideway.studies.flexible import pressure_figure, section_5_3, table_5_3
 from guideway.studies.tolerance import tolerable_amplitude
 
 __all__ = [
@@ -83,9 +85,10 @@ _TOLERANCE_UNITS = {
     "camber": ("amplitude_cm", 100.0),
 }
 #: tables and files this version of the study computes
-AVAILABLE = ("1.1", "ph", *RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES)
+AVAILABLE = ("1.1", "ph", *RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, "5.1", "5.2", "5.3")
 #: tables of the publication that later versions add (span-periodic inputs, flexible guideway)
-PLANNED = ("5.1", "5.2", "5.3")
+FLEX_TABLES = ("5.1", "5.2", "5.3")
+PLANNED: tuple[str, ...] = ()
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -411,13 +414,14 @@ class ReferenceStudyResult:
     standard_gravity: float
     tradeoff: pd.DataFrame
     spectra: pd.DataFrame
+    flexible: dict[str, pd.DataFrame] = dataclasses.field(default_factory=dict)
     skipped: tuple[str, ...] = ()
 
 
 def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
     """Tables named by ``--only`` (``"3.1,3.3"``), checked against what the study knows."""
     if only is None:
-        return (*RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, *PLANNED)
+        return (*RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, *FLEX_TABLES)
     items = [s.strip() for s in (only.split(",") if isinstance(only, str) else only) if s.strip()]
     known = set(AVAILABLE) | set(PLANNED)
     for item in items:
@@ -438,8 +442,16 @@ def run_reference_study(
     are always computed: they are cheap)."""
     wanted = parse_only(only)
     tables: dict[str, pd.DataFrame] = {}
+    flexible: dict[str, pd.DataFrame] = {}
     skipped = []
     for t in wanted:
+        if t == "5.1":
+            flexible["fig_5_1"] = pressure_figure("single")
+        elif t == "5.2":
+            flexible["fig_5_2"] = pressure_figure("double")
+        elif t == "5.3":
+            flexible["section_5_3"] = section_5_3(progress=progress)
+            flexible["table_5_3"] = table_5_3(progress=progress)
         if t in RANDOM_TABLES or t in PERIODIC_TABLES:
             tables[t] = compare_with_published(
                 response_table(t, standard_gravity=standard_gravity, progress=progress), t
@@ -458,5 +470,6 @@ def run_reference_study(
         standard_gravity=standard_gravity,
         tradeoff=tradeoff_family(standard_gravity=standard_gravity),
         spectra=third_octave_spectra(),
+        flexible=flexible,
         skipped=tuple(skipped),
     )

@@ -1,0 +1,276 @@
+"""The flexible-guideway study [NMI92 §5]: pressure loads (Figs. 5.1, 5.2), vehicles and
+trains on chains of spans (§5.3, Table 5.2) and span design (Table 5.3).
+
+Conventions (MODEL_FLEX.md): 25 m spans, modal damping 0.02, pads 3.75 m, the Table 5.2 car
+with six suspensions, trains of 25 m cars; RMS over one span period once the train is in
+the middle of a chain of spans (transients gone), the maximum midspan deflection over the
+run. Runs are independent, so they are spread over ``workers`` processes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from guideway.errors import GuidewayValueError, check_positive
+from guideway.models.beams import ContinuousBeam, Guideway, Span
+from guideway.models.parameter_sets import (
+    NMI92_FLEX_BEAM_MASS_KG_M,
+    NMI92_FLEX_SPAN_M,
+    NMI92_FLEX_SPANS,
+    NMI92_FLEX_VEHICLE_MASS_KG,
+    nmi92_flex_car,
+    nmi92_flex_design,
+)
+from guideway.models.vehicle import Train
+from guideway.solvers.coupled import CoupledSolver
+from guideway.solvers.moving_load import pressure_load_max_deflection
+
+__all__ = [
+    "FLEX_CASES",
+    "SECTION_5_3_COLUMNS",
+    "TrainRun",
+    "pressure_figure",
+    "run_train",
+    "section_5_3",
+    "span_design",
+    "table_5_3",
+]
+
+G = 9.81
+SPEED = 125.0
+LP_OVER_LS = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0)
+VC_GRID = tuple(float(v) for v in np.round(np.arange(0.1, 2.0001, 0.05), 4))
+#: (model, f_u_hz) of [NMI92 Table 5.2]
+FLEX_CASES = (("II", 3.5), ("II", 1.75), ("IV", 3.5))
+SECTION_5_3_COLUMNS = [
+    "model", "f_u_hz", "span_type", "train_cars", "y_star_cm", "f_star_hz",
+    "crossing_frequency_ratio", "max_midspan_deflection_over_ystar", "acc_rms_g_center",
+    "acc_rms_g_front", "acc_rms_g_rear", "gap_rms_m",
+]  # fmt: skip
+
+ProgressCallback = Callable[[str, int, int], None]
+
+
+def _map(func: Callable[[Any], Any], items: Sequence[Any], workers: int) -> list[Any]:
+    if workers <= 1 or len(items) <= 1:
+        return [func(i) for i in items]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(func, items))
+
+
+def default_workers() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def _pressure_case(args: tuple[str, float, float]) -> float:
+    span_type, lp, vc = args
+    span = Span.from_scales(
+        span_length_m=NMI92_FLEX_SPAN_M, y_star_m=0.01, f_star_hz=5.0, vehicle_weight_n=1.0
+    )
+    n_spans, n_modes = (1, 8) if span_type == "single" else (2, 12)
+    guideway = Guideway(beam=ContinuousBeam(span=span, n_spans=n_spans, n_modes=n_modes), n_beams=1)
+    return pressure_load_max_deflection(
+        guideway, load_length_over_span=lp, crossing_frequency_ratio=vc, vehicle_weight_n=1.0
+    )
+
+
+def pressure_figure(
+    span_type: str,
+    *,
+    lp_over_ls: Iterable[float] = LP_OVER_LS,
+    crossing_frequency_ratios: Iterable[float] = VC_GRID,
+    workers: int | None = None,
+) -> pd.DataFrame:
+    """[NMI92 Fig. 5.1] (``single``) / [Fig. 5.2] (``double``): largest deflection at the
+    middle of the first span over ``y*`` for a uniform load ``W/L_s`` of length ``L_p``."""
+    if span_type not in ("single", "double"):
+        raise GuidewayValueError("span_type", span_type, "must be 'single' or 'double'")
+    cases = [(span_type, lp, vc) for lp in lp_over_ls for vc in crossing_frequency_ratios]
+    values = _map(_pressure_case, cases, workers or default_workers())
+    return pd.DataFrame(
+        {
+            "lp_over_ls": [c[1] for c in cases],
+            "crossing_frequency_ratio": [c[2] for c in cases],
+            "max_midspan_deflection_over_ystar": values,
+        }
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainRun:
+    """Metrics of one train crossing a chain of spans (worst car for each column)."""
+
+    max_midspan_deflection_over_ystar: float
+    acc_rms_g_center: float
+    acc_rms_g_front: float
+    acc_rms_g_rear: float
+    gap_rms_m: float
+
+    @property
+    def worst_acc_rms_g(self) -> float:
+        return max(self.acc_rms_g_center, self.acc_rms_g_front, self.acc_rms_g_rear)
+
+
+def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
+    """A 25 m study span with scale ``y*`` (and ``f*``; default from the study's beam mass
+    of 2400 kg/m, MODEL_FLEX.md §3)."""
+    weight = NMI92_FLEX_VEHICLE_MASS_KG * G
+    if f_star_hz is None:
+        ei = 2.0 * weight * NMI92_FLEX_SPAN_M**3 / (math.pi**4 * y_star_m)
+        f_star_hz = (math.pi / (2 * NMI92_FLEX_SPAN_M**2)) * math.sqrt(
+            ei / NMI92_FLEX_BEAM_MASS_KG_M
+        )
+    return Span.from_scales(
+        span_length_m=NMI92_FLEX_SPAN_M,
+        y_star_m=y_star_m,
+        f_star_hz=f_star_hz,
+        vehicle_weight_n=weight,
+    )
+
+
+def run_train(
+    model: str, f_u_hz: float, span_type: str, train_cars: int, y_star_m: float,
+    f_star_hz: float | None = None,
+) -> TrainRun:  # fmt: skip
+    """One [NMI92 §5.3] run: a train of ``train_cars`` six-suspension cars at 125 m/s over a
+    chain of single spans or two-span continuous beams."""
+    span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
+    car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
+    train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
+    n_spans, n_modes = (1, 6) if span_type == "single" else (2, 12)
+    total_spans = 7 + train_cars  # the train settles over ~5 spans, then one span period
+    guideway = Guideway(
+        beam=ContinuousBeam(span=span, n_spans=n_spans, n_modes=n_modes),
+        n_beams=math.ceil(total_spans / n_spans),
+    )
+    train_length = NMI92_FLEX_SPAN_M * train_cars
+    # window: one span period, starting when the rear of the train is 5 spans in
+    t0 = (5 * NMI92_FLEX_SPAN_M + train_length) / SPEED
+    window = (t0, t0 + NMI92_FLEX_SPAN_M / SPEED)
+    res = CoupledSolver(store_history=False, standard_gravity=G).solve(
+        train, guideway, speed_m_per_s=SPEED, window_s=window
+    )
+    acc = res.rms.acceleration
+    loc = acc.point_location.values
+    per_loc = {k: float(acc.values[loc == k].max()) / G for k in ("center", "s1", "s6")}
+    y_star = span.y_star_m(NMI92_FLEX_VEHICLE_MASS_KG * G)
+    return TrainRun(
+        max_midspan_deflection_over_ystar=float(res.max_deflection_m.max()) / y_star,
+        acc_rms_g_center=per_loc["center"],
+        acc_rms_g_front=per_loc["s1"],
+        acc_rms_g_rear=per_loc["s6"],
+        gap_rms_m=float(res.rms.gap.max()),
+    )
+
+
+def _section_case(args: tuple[str, float, str, int, float, float]) -> TrainRun:
+    return run_train(*args)
+
+
+def section_5_3(
+    *, workers: int | None = None, progress: ProgressCallback | None = None
+) -> pd.DataFrame:
+    """[NMI92 §5.3]: every (model, f_u), span type, train length and Table 5.2 span."""
+    cases = [
+        (model, f_u, span_type, cars, y_star, f_star)
+        for model, f_u in FLEX_CASES
+        for span_type in ("single", "double")
+        for cars in (1, 3)
+        for y_star, f_star in NMI92_FLEX_SPANS
+    ]
+    runs = _map(_section_case, cases, workers or default_workers())
+    if progress:
+        progress("Section 5.3", len(cases), len(cases))
+    rows = []
+    for (model, f_u, span_type, cars, y_star, f_star), run in zip(cases, runs, strict=True):
+        rows.append(
+            {
+                "model": model, "f_u_hz": f_u, "span_type": span_type, "train_cars": cars,
+                "y_star_cm": y_star * 100, "f_star_hz": f_star,
+                "crossing_frequency_ratio": SPEED / NMI92_FLEX_SPAN_M / f_star,
+                **dataclasses.asdict(run),
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows, columns=SECTION_5_3_COLUMNS)
+
+
+def _worst(args: tuple[str, float, str, float]) -> tuple[float, float]:
+    model, f_u, span_type, y_star = args
+    run = run_train(model, f_u, span_type, 3, y_star)
+    return run.worst_acc_rms_g, run.gap_rms_m
+
+
+def span_design(
+    model: str,
+    f_u_hz: float,
+    span_type: str,
+    limits_g: Sequence[float] = (0.04, 0.06, 0.08),
+    *,
+    y_star_grid_m: Sequence[float] = (0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.025),
+    refinements: int = 3,
+    workers: int | None = None,
+) -> pd.DataFrame:
+    """Largest ``y*`` (least stiffness) at which the worst RMS acceleration over front,
+    centre and rear of every car of a three-car train stays within each limit
+    [NMI92 Table 5.3], searched up to 2.5 cm: a grid, then bisection between the last
+    passing and the first failing grid point (``refinements`` steps). ``y_star_cm`` is NaN
+    when the limit holds up to 2.5 cm (the report's ">2.5")."""
+    grid = sorted(y_star_grid_m)
+    evals = dict(zip(grid, _map(_worst, [(model, f_u_hz, span_type, y) for y in grid],
+                                workers or default_workers()), strict=True))  # fmt: skip
+    rows = []
+    for limit in limits_g:
+        ok = [y for y in grid if evals[y][0] <= limit]
+        if len(ok) == len(grid):
+            rows.append({"rms_limit_g": limit, "y_star_cm": np.nan, "gap_rms_over_ystar": np.nan})
+            continue
+        if not ok:
+            lo, hi = 0.0, grid[0]
+        else:
+            lo = max(ok)
+            hi = (
+                min(y for y in grid if y > lo and evals[y][0] > limit)
+                if any(y > lo and evals[y][0] > limit for y in grid)
+                else grid[-1]
+            )
+        for _ in range(refinements):
+            mid = 0.5 * (lo + hi)
+            evals[mid] = _worst((model, f_u_hz, span_type, mid))
+            lo, hi = (mid, hi) if evals[mid][0] <= limit else (lo, mid)
+        # linear interpolation of the worst RMS between lo and hi for the crossing
+        a_lo = evals[lo][0] if lo in evals else 0.0
+        a_hi = evals[hi][0]
+        y = lo + (hi - lo) * (limit - a_lo) / (a_hi - a_lo) if a_hi > a_lo else lo
+        gap_lo = evals[lo][1] if lo in evals else 0.0
+        gap = gap_lo + (evals[hi][1] - gap_lo) * (y - lo) / (hi - lo)
+        rows.append({"rms_limit_g": limit, "y_star_cm": y * 100, "gap_rms_over_ystar": gap / y})
+    out = pd.DataFrame(rows)
+    out.insert(0, "span_type", span_type)
+    out.insert(0, "f_u_hz", f_u_hz)
+    out.insert(0, "model", model)
+    return out
+
+
+def _design_case(args: tuple[str, float, str]) -> pd.DataFrame:
+    return span_design(*args, workers=1)
+
+
+def table_5_3(
+    *, workers: int | None = None, progress: ProgressCallback | None = None
+) -> pd.DataFrame:
+    """[NMI92 Table 5.3]: the six (model, f_u, span type) rows and three limits."""
+    cases = [(m, f, s) for m, f in FLEX_CASES for s in ("single", "double")]
+    frames = _map(_design_case, cases, workers or default_workers())
+    if progress:
+        progress("Table 5.3", len(cases), len(cases))
+    return pd.concat(frames, ignore_index=True)[
+        ["model", "f_u_hz", "span_type", "rms_limit_g", "y_star_cm", "gap_rms_over_ystar"]
+    ]

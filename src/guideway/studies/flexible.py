@@ -176,17 +176,22 @@ def _section_case(args: tuple[str, float, str, int, float, float]) -> TrainRun:
 
 
 def section_5_3(
-    *, workers: int | None = None, progress: ProgressCallback | None = None
+    *,
+    cases: Sequence[tuple[str, float, str, int, float, float]] | None = None,
+    workers: int | None = None,
+    progress: ProgressCallback | None = None,
 ) -> pd.DataFrame:
-    """[NMI92 §5.3]: every (model, f_u), span type, train length and Table 5.2 span."""
-    cases = [
-        (model, f_u, span_type, cars, y_star, f_star)
-        for model, f_u in FLEX_CASES
-        for span_type in ("single", "double")
-        for cars in (1, 3)
-        for y_star, f_star in NMI92_FLEX_SPANS
-    ]
-    runs = _map(_section_case, cases, workers or default_workers())
+    """[NMI92 §5.3]: every (model, f_u), span type, train length and Table 5.2 span (or the
+    given ``(model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz)`` cases)."""
+    if cases is None:
+        cases = [
+            (model, f_u, span_type, cars, y_star, f_star)
+            for model, f_u in FLEX_CASES
+            for span_type in ("single", "double")
+            for cars in (1, 3)
+            for y_star, f_star in NMI92_FLEX_SPANS
+        ]
+    runs = _map(_section_case, list(cases), workers or default_workers())
     if progress:
         progress("Section 5.3", len(cases), len(cases))
     rows = []
@@ -217,15 +222,24 @@ def span_design(
     y_star_grid_m: Sequence[float] = (0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.025),
     refinements: int = 3,
     workers: int | None = None,
+    worst: Callable[[tuple[str, float, str, float]], tuple[float, float]] | None = None,
 ) -> pd.DataFrame:
     """Largest ``y*`` (least stiffness) at which the worst RMS acceleration over front,
     centre and rear of every car of a three-car train stays within each limit
     [NMI92 Table 5.3], searched up to 2.5 cm: a grid, then bisection between the last
     passing and the first failing grid point (``refinements`` steps). ``y_star_cm`` is NaN
-    when the limit holds up to 2.5 cm (the report's ">2.5")."""
+    when the limit holds up to 2.5 cm (the report's ">2.5"). ``worst`` maps
+    ``(model, f_u, span_type, y*)`` to (worst RMS acceleration [g], RMS gap [m]); by default
+    a three-car coupled run."""
+    evaluate = worst or _worst
     grid = sorted(y_star_grid_m)
-    evals = dict(zip(grid, _map(_worst, [(model, f_u_hz, span_type, y) for y in grid],
-                                workers or default_workers()), strict=True))  # fmt: skip
+    jobs = [(model, f_u_hz, span_type, y) for y in grid]
+    values = (
+        _map(evaluate, jobs, workers or default_workers())
+        if worst is None
+        else [evaluate(j) for j in jobs]
+    )
+    evals = dict(zip(grid, values, strict=True))
     rows = []
     for limit in limits_g:
         ok = [y for y in grid if evals[y][0] <= limit]
@@ -243,7 +257,7 @@ def span_design(
             )
         for _ in range(refinements):
             mid = 0.5 * (lo + hi)
-            evals[mid] = _worst((model, f_u_hz, span_type, mid))
+            evals[mid] = evaluate((model, f_u_hz, span_type, mid))
             lo, hi = (mid, hi) if evals[mid][0] <= limit else (lo, mid)
         # linear interpolation of the worst RMS between lo and hi for the crossing
         a_lo = evals[lo][0] if lo in evals else 0.0

@@ -1,0 +1,86 @@
+"""The flexible-guideway study functions (fast subsets; the full study runs in
+``guideway reference``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from guideway.cli import main
+from guideway.studies.flexible import (
+    SECTION_5_3_COLUMNS,
+    pressure_figure,
+    run_train,
+    section_5_3,
+    span_design,
+)
+
+
+def test_pressure_figure_columns_and_quasi_static_values():
+    df = pressure_figure(
+        "single", lp_over_ls=(1.0, 3.0), crossing_frequency_ratios=(0.2, 1.8), workers=1
+    )
+    assert list(df.columns) == [
+        "lp_over_ls",
+        "crossing_frequency_ratio",
+        "max_midspan_deflection_over_ystar",
+    ]
+    low = df[df.crossing_frequency_ratio == 0.2]["max_midspan_deflection_over_ystar"]
+    np.testing.assert_allclose(low, 0.64, rtol=0.03)
+    with pytest.raises(ValueError, match="span_type"):
+        pressure_figure("triple")
+
+
+def test_run_train_reproduces_the_published_six_suspension_case():
+    run = run_train("II", 3.5, "single", 1, 0.005, 9.4)
+    assert run.max_midspan_deflection_over_ystar == pytest.approx(0.67, rel=0.03)
+    assert run.acc_rms_g_center == pytest.approx(0.007, rel=0.03)
+    assert run.acc_rms_g_front == pytest.approx(0.030, rel=0.03)
+    assert run.acc_rms_g_rear == pytest.approx(0.031, rel=0.03)
+
+
+def test_section_5_3_rows_have_the_output_columns():
+    df = section_5_3(
+        cases=[("IV", 3.5, "double", 1, 0.01, 6.7), ("II", 1.75, "single", 3, 0.005, 9.4)],
+        workers=2,
+    )
+    assert list(df.columns) == SECTION_5_3_COLUMNS
+    assert len(df) == 2
+    assert df["crossing_frequency_ratio"].iloc[0] == pytest.approx(125 / 25 / 6.7)
+    assert np.all(df[["acc_rms_g_center", "acc_rms_g_front", "acc_rms_g_rear"]].to_numpy() > 0)
+
+
+def test_span_design_search_logic_on_a_known_curve():
+    """With a worst RMS of 0.04 g x (y*/1 cm)^1.5 the limits are crossed at known y*."""
+
+    def worst(args):
+        y = args[3]
+        return 0.04 * (y / 0.01) ** 1.5, 0.2 * y
+
+    df = span_design("II", 3.5, "single", (0.04, 0.06, 0.2), worst=worst, refinements=12)
+    expected = [1.0, (1.5) ** (2 / 3), math.nan]  # 0.2 g is not reached by 2.5 cm
+    np.testing.assert_allclose(df["y_star_cm"].to_numpy()[:2], expected[:2], rtol=1e-4)
+    assert math.isnan(df["y_star_cm"].iloc[2])
+    np.testing.assert_allclose(df["gap_rms_over_ystar"].to_numpy()[:2], 0.2, rtol=1e-6)
+
+
+def test_reference_writes_fig_5_1(tmp_path):
+    out = tmp_path / "ref5"
+    result = CliRunner().invoke(main, ["reference", "--out", str(out), "--only", "5.1", "-q"])
+    assert result.exit_code == 0, result.output
+    df = pd.read_csv(out / "fig_5_1.csv")
+    assert list(df.columns) == [
+        "lp_over_ls",
+        "crossing_frequency_ratio",
+        "max_midspan_deflection_over_ystar",
+    ]
+    assert sorted(df["lp_over_ls"].unique()) == [0.25, 0.5, 1.0, 1.5, 2.0, 3.0]
+    vc = np.sort(df["crossing_frequency_ratio"].unique())
+    assert vc[0] == pytest.approx(0.1)
+    assert vc[-1] == pytest.approx(2.0)
+    assert np.max(np.diff(vc)) <= 0.05 + 1e-9
+    assert (out / "fig_5_1.png").exists()

@@ -217,3 +217,12 @@ def test_reference_part_2_writes_every_case_row(tmp_path):
     assert (out / "fig_table_4_3_tolerance.png").exists()
     assert (out / "fig_4_period_step.png").exists()
     assert "Table 4.7: 80 values" in result.output
+
+
+def test_coupled_benchmark_runs_and_checks_agreement():
+    script = REPO / "benchmarks" / "bench_coupled.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--spans", "2"], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "speed-up" in proc.stdout

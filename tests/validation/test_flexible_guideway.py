@@ -180,3 +180,36 @@ def test_six_suspension_vehicle_at_y_star_half_a_centimetre(six_suspension_run):
     assert rear == pytest.approx(0.031, rel=0.03)
     # the static weight is carried: mean suspension force = W / 6
     np.testing.assert_allclose(hist.force.values[window].mean(axis=0), W / 6, rtol=2e-2)
+
+
+def test_energy_balance_of_the_undamped_beam_under_a_prescribed_load():
+    """Work done by the moving load = kinetic + strain energy of the beam (zeta = 0)."""
+    span = Span.from_scales(span_length_m=25.0, y_star_m=0.01, f_star_hz=5.0,
+                            vehicle_weight_n=W, damping_ratio=0.0)  # fmt: skip
+    beam = ContinuousBeam(span=span, n_spans=2, n_modes=6)
+    guideway = Guideway(beam=beam, n_beams=1)
+    v = 1.2 * span.f_star_hz * 25.0
+    res = MovingLoadSolver(time_step_s=1e-4).solve(
+        guideway, [MovingLoad(force_n=W, position_m=-2.0, length_m=3.75)], speed_m_per_s=v,
+        duration_s=40.0 / v,
+    )  # fmt: skip
+    modes = beam.modes()
+    mass = modes.mass_per_length_kg_m * modes.length_m
+    eta = res.modal_displacement.values[:, 0, :]
+    eta_dot = res.modal_velocity.values[:, 0, :]
+    q = res.generalised_force.values[:, 0, :]
+    energy = 0.5 * mass * (eta_dot**2 + (modes.omega * eta) ** 2).sum(axis=1)
+    power = (q * eta_dot).sum(axis=1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * 1e-4)])
+    np.testing.assert_allclose(energy, work, atol=1e-4 * energy.max())
+    assert energy.max() > 0
+
+
+def test_precamber_offsets_the_static_deflection():
+    car = six_suspension_car()
+    span = study_span(0.01, 6.7)
+    flat = Guideway(beam=ContinuousBeam(span=span, n_modes=4), n_beams=4)
+    cambered = Guideway(beam=ContinuousBeam(span=span, n_modes=4), n_beams=4, precamber_m=0.006)
+    rms = [CoupledSolver().solve(car, g, speed_m_per_s=30.0).rms.acceleration.values.max()
+           for g in (flat, cambered)]  # fmt: skip
+    assert rms[1] < rms[0]  # a precamber near the quasi-static deflection smooths the ride

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from guideway.errors import GuidewayValueError, check_in_range, check_positive
+from guideway.errors import GuidewayValueError, check_finite, check_in_range, check_positive
 
 __all__ = ["BeamModes", "ContinuousBeam", "Guideway", "Span"]
 
@@ -310,15 +310,40 @@ def _modes(beam: ContinuousBeam) -> BeamModes:
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
 class Guideway:
-    """A chain of ``n_beams`` identical beams, the first starting at ``start_m``."""
+    """A chain of ``n_beams`` identical beams, the first starting at ``start_m``.
+
+    ``precamber_m`` is an upward parabolic precamber of every span (``4 h xi (1 - xi)``),
+    built in to offset the static deflection; it adds to the guideway elevation the
+    vehicles see (0 on the rigid approach).
+    """
 
     beam: ContinuousBeam
     n_beams: int = 10
     start_m: float = 0.0
+    precamber_m: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, int) or self.n_beams < 1:
             raise GuidewayValueError("n_beams", self.n_beams, "must be an integer >= 1")
+        object.__setattr__(self, "start_m", check_finite("start_m", self.start_m))
+        object.__setattr__(self, "precamber_m", check_finite("precamber_m", self.precamber_m))
+
+    def precamber(self, x_m: npt.ArrayLike) -> FloatArray:
+        """Precamber elevation [m, up] at ``x_m`` (0 off the chain)."""
+        x = np.asarray(x_m, dtype=float)
+        span = self.beam.span.span_length_m
+        xi = np.mod(x - self.start_m, span) / span
+        on = (x >= self.start_m) & (x <= self.end_m)
+        return np.asarray(np.where(on, 4.0 * self.precamber_m * xi * (1.0 - xi), 0.0), dtype=float)
+
+    def precamber_gradient(self, x_m: npt.ArrayLike) -> FloatArray:
+        x = np.asarray(x_m, dtype=float)
+        span = self.beam.span.span_length_m
+        xi = np.mod(x - self.start_m, span) / span
+        on = (x >= self.start_m) & (x <= self.end_m)
+        return np.asarray(
+            np.where(on, 4.0 * self.precamber_m * (1.0 - 2.0 * xi) / span, 0.0), dtype=float
+        )
 
     @property
     def length_m(self) -> float:

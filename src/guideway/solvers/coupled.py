@@ -55,6 +55,21 @@ def static_reactions(model: LinearModel, standard_gravity: float) -> FloatArray:
     return np.asarray(-(model.input_stiffness[0].T @ q_static), dtype=float)
 
 
+class _WithPrecamber:
+    """An irregularity plus the guideway's precamber."""
+
+    def __init__(self, guideway: Guideway, irregularity: Any) -> None:
+        self.guideway, self.irregularity = guideway, irregularity
+
+    def elevation(self, x: FloatArray) -> FloatArray:
+        base = 0.0 if self.irregularity is None else self.irregularity.elevation(x)
+        return np.asarray(self.guideway.precamber(x) + base, dtype=float)
+
+    def gradient(self, x: FloatArray) -> FloatArray:
+        base = 0.0 if self.irregularity is None else self.irregularity.gradient(x)
+        return np.asarray(self.guideway.precamber_gradient(x) + base, dtype=float)
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class CoupledResponse:
     """Result of a coupled run.
@@ -130,6 +145,8 @@ class CoupledSolver:
         profile with ``elevation(x)`` and ``gradient(x)`` added to the guideway.
         """
         speed = check_positive("speed_m_per_s", speed_m_per_s)
+        if guideway.precamber_m != 0.0:
+            irregularity = _WithPrecamber(guideway, irregularity)
         train = as_train(vehicle)
         model = assemble(train, points_m=self.points_m)
         poles = system_poles(model)

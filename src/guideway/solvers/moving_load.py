@@ -62,7 +62,8 @@ class MovingLoadSolver:
         duration_s: float,
         points_m: Sequence[float] | None = None,
     ) -> xr.Dataset:
-        """Deflection [m, down] at ``points_m`` (default: every midspan) over time."""
+        """Deflection [m, down] at ``points_m`` (default: every midspan) over time, with the
+        modal coordinates, velocities and generalised forces of every beam."""
         if not loads:
             raise GuidewayValueError("loads", loads, "needs at least one load")
         speed = check_positive("speed_m_per_s", speed_m_per_s)
@@ -79,13 +80,19 @@ class MovingLoadSolver:
             x = load.position_m + speed * t
             for j, x0 in enumerate(starts):
                 q[:, j, :] += load.force_n * modes.pad_average(x - x0, load.length_m).T
-        eta = integrate_modes(modes, q, dt)
+        states = integrate_modes(modes, q, dt)
+        eta = states[..., 0]
         pts = np.asarray(guideway.midspans_m() if points_m is None else points_m, dtype=float)
         defl = np.zeros((t.size, pts.size))
         for j, x0 in enumerate(starts):
             defl += eta[:, j, :] @ modes.shape(pts - x0)
         return xr.Dataset(
-            {"deflection": (("time", "location"), defl, {"units": "m", "sign": "down positive"})},
+            {
+                "deflection": (("time", "location"), defl, {"units": "m", "sign": "down positive"}),
+                "modal_displacement": (("time", "beam", "mode"), eta, {"units": "m"}),
+                "modal_velocity": (("time", "beam", "mode"), states[..., 1], {"units": "m/s"}),
+                "generalised_force": (("time", "beam", "mode"), q, {"units": "N"}),
+            },
             coords={"time": ("time", t, {"units": "s"}), "location_m": ("location", pts)},
             attrs={"speed_m_per_s": speed, "time_step_s": dt},
         )
@@ -103,8 +110,8 @@ def default_time_step(guideway: Guideway, speed: float, duration: float) -> floa
 
 
 def integrate_modes(modes: object, forces: FloatArray, dt: float) -> FloatArray:
-    """Modal coordinates ``eta`` (T, beams, modes) from rest under generalised forces
-    ``forces`` (same shape), exact first-order hold per mode."""
+    """Modal coordinates and velocities (T, beams, modes, 2) from rest under generalised
+    forces ``forces`` (T, beams, modes), exact first-order hold per mode."""
     omega = modes.omega  # type: ignore[attr-defined]
     zeta = modes.damping_ratio  # type: ignore[attr-defined]
     modal_mass = modes.mass_per_length_kg_m * modes.length_m  # type: ignore[attr-defined]
@@ -119,10 +126,10 @@ def integrate_modes(modes: object, forces: FloatArray, dt: float) -> FloatArray:
         phis[m], g0s[m], g1s[m] = phi, g0[:, 0], g1[:, 0]
     forcing = forces[:-1, :, :, None] * g0s + forces[1:, :, :, None] * g1s  # (T-1, B, M, 2)
     state = np.zeros((*forces.shape[1:], 2))
-    eta = np.zeros(forces.shape)
+    eta = np.zeros((*forces.shape, 2))
     for i in range(forces.shape[0] - 1):
         state = np.einsum("mij,bmj->bmi", phis, state) + forcing[i]
-        eta[i + 1] = state[..., 0]
+        eta[i + 1] = state
     return eta
 
 

@@ -226,3 +226,20 @@ def test_coupled_benchmark_runs_and_checks_agreement():
     )
     assert proc.returncode == 0, proc.stderr
     assert "speed-up" in proc.stdout
+
+
+def test_run_a_train_on_a_flexible_guideway(tmp_path):
+    out = tmp_path / "flex"
+    example = REPO / "examples" / "train_on_flexible_spans.toml"
+    result = CliRunner().invoke(main, ["run", str(example), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    rms = pd.read_csv(out / "rms_coupled.csv")
+    assert set(rms["car"]) == {0, 1, 2}
+    defl = xr.open_dataset(out / "deflection_coupled.nc", engine="scipy")
+    assert defl.sizes["midspan"] == 12
+    assert 0.5 < float(defl.max_deflection_over_ystar.max()) < 1.0
+    defl.close()
+    bad = _write(tmp_path, example.read_text(encoding="utf-8").replace("f_star_hz = 9.4\n", ""))
+    result = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "give y_star_m and f_star_hz together" in result.output

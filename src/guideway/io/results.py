@@ -16,9 +16,12 @@ def dataset_to_frame(ds: xr.Dataset) -> pd.DataFrame:
     frames = []
     for name, da in ds.data_vars.items():
         dim = next((d for d in da.dims if d in ("point", "suspension", "car")), None)
-        if dim is None:
-            continue
         df = da.to_dataframe(name="value").reset_index()
+        if dim is None:  # e.g. midspan deflections: keep their own coordinates
+            df.insert(0, "quantity", str(name))
+            df["unit"] = da.attrs.get("units", "")
+            frames.append(df)
+            continue
         if dim == "car":
             df["location"] = "center"
             df["x_m"] = 0.0
@@ -31,7 +34,7 @@ def dataset_to_frame(ds: xr.Dataset) -> pd.DataFrame:
         df["unit"] = da.attrs.get("units", "")
         frames.append(df)
     out = pd.concat(frames, ignore_index=True)
-    first = ["quantity", "car", "location", "x_m"]
+    first = [c for c in ("quantity", "car", "location", "x_m") if c in out.columns]
     return out[first + [c for c in out.columns if c not in first]]
 
 

@@ -23,9 +23,11 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from guideway.errors import ScenarioError
 from guideway.io.results import dataset_to_frame, write_dataset
 from guideway.io.scenario import Scenario
 from guideway.metrics.ride import comfort_assessment, third_octave_rms
+from guideway.solvers.coupled import CoupledSolver
 from guideway.solvers.periodic import PeriodicSteadyStateSolver
 from guideway.solvers.random import RandomResponseSolver
 from guideway.solvers.time_domain import TimeDomainSolver
@@ -89,7 +91,38 @@ def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSu
 
     periodic = sc.periodic_profile()
     measured = sc.measured_profile()
-    if periodic is not None and measured is None:
+    weight = sc.outputs.standard_gravity * sum(c.total_mass for c in vehicle.cars) / vehicle.n_cars
+    flexible = sc.guideway_model(weight)
+    if flexible is not None:
+        if measured is not None:
+            raise ScenarioError(
+                "profile", "measured", "a measured profile cannot be combined with [guideway]"
+            )
+        assert sc.guideway is not None
+        coupled = CoupledSolver(
+            time_step_s=sc.guideway.time_step_s,
+            standard_gravity=sc.outputs.standard_gravity,
+            points_m=points,
+        ).solve(vehicle, flexible, speed_m_per_s=speed, irregularity=periodic)
+        datasets["rms_coupled"] = coupled.rms
+        datasets["peak_coupled"] = coupled.peak
+        span = flexible.beam.span
+        deflection = xr.Dataset(
+            {
+                "max_deflection_m": coupled.max_deflection_m,
+                "max_deflection_over_ystar": coupled.max_deflection_m / span.y_star_m(weight),
+                "max_moment_n_m": coupled.max_moment_n_m,
+            },
+            attrs={
+                "y_star_m": span.y_star_m(weight),
+                "f_star_hz": span.f_star_hz,
+                "crossing_frequency_ratio": span.crossing_frequency_ratio(speed),
+            },
+        )
+        written += write_dataset(deflection, out / "deflection_coupled", formats)
+        if coupled.history is not None:
+            written += write_dataset(coupled.history, out / "history_coupled", formats)
+    elif periodic is not None and measured is None:
         steady = PeriodicSteadyStateSolver(points_m=points).solve(
             vehicle, profile=periodic, speed_m_per_s=speed
         )
@@ -115,8 +148,6 @@ def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSu
         start = profile.start_m - min(x_in)
         duration = (profile.end_m - max(x_in) - start) / speed
         if duration <= 0:
-            from guideway.errors import ScenarioError
-
             raise ScenarioError(
                 "profile.csv", str(profile.name), "the measured profile is shorter than the train"
             )
@@ -136,8 +167,6 @@ def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSu
 
 def run_tolerance(sc: Scenario, out: Path) -> tuple[pd.DataFrame, list[Path]]:
     """Largest tolerable amplitude of each span-periodic profile of the scenario."""
-    from guideway.errors import ScenarioError
-
     profiles = sc.periodic_profiles()
     if not profiles:
         raise ScenarioError(

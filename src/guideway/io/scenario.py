@@ -36,6 +36,17 @@ Example (every key; see ``examples/two_suspension_model_iv.toml``)::
     pattern = [0.5, -0.5]   # step: span heights / h; ramp: pier heights / (s L)
     # type = "measured": csv = "profile.csv" (distance_m, elevation_m), time_step_s
 
+    [guideway]              # optional: a flexible guideway (coupled run)
+    span_length_m = 25.0
+    y_star_m = 0.005        # with f_star_hz; or bending_stiffness_n_m2 + mass_per_length_kg_m
+    f_star_hz = 9.4
+    spans_per_beam = 1      # 2: two-span continuous beams
+    n_beams = 10
+    n_modes = 6
+    damping_ratio = 0.02
+    precamber_m = 0.0
+    # pier_stiffness_n_per_m = 1e9   (elastic intermediate piers)
+
     [tolerance]             # for `guideway tolerance`
     acc_limit_g = 0.04
     gap_limit_m = 0.005     # optional
@@ -61,6 +72,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from guideway.errors import GuidewayValueError, ScenarioError, closest_match
+from guideway.models.beams import ContinuousBeam, Guideway, Span
 from guideway.models.measured import MeasuredProfile
 from guideway.models.profiles import RandomRoughness
 from guideway.models.span_profiles import (
@@ -151,6 +163,24 @@ PROFILE_SECTIONS: dict[str, type[BaseModel]] = {
 }
 
 
+class GuidewaySection(_Strict):
+    """A flexible guideway: a chain of beams (MODEL_FLEX.md). Give either ``y_star_m`` with
+    ``f_star_hz`` (the study's scales, for the vehicle's weight) or the section properties."""
+
+    span_length_m: float = 25.0
+    y_star_m: float | None = None
+    f_star_hz: float | None = None
+    bending_stiffness_n_m2: float | None = None
+    mass_per_length_kg_m: float | None = None
+    spans_per_beam: int = 1
+    n_beams: int = 10
+    n_modes: int = 6
+    damping_ratio: float = 0.02
+    pier_stiffness_n_per_m: float | None = None
+    precamber_m: float = 0.0
+    time_step_s: float | None = None
+
+
 class ToleranceSection(_Strict):
     acc_limit_g: float = 0.04
     gap_limit_m: float | None = None
@@ -180,6 +210,7 @@ class Scenario(_Strict):
     roughness: RoughnessSection | None = None
     profile: list[ProfileSection] = Field(default_factory=list)
     tolerance: ToleranceSection = Field(default_factory=ToleranceSection)
+    guideway: GuidewaySection | None = None
     outputs: OutputsSection = Field(default_factory=OutputsSection)
 
     def design(self) -> SuspensionDesign:
@@ -219,6 +250,38 @@ class Scenario(_Strict):
         return _field_errors(
             "roughness",
             lambda: RandomRoughness(roughness_coefficient=r.coefficient_m, exponent=r.exponent),
+        )
+
+    def guideway_model(self, vehicle_weight_n: float) -> Guideway | None:
+        """The flexible guideway of ``[guideway]``, or None for a rigid guideway."""
+        g = self.guideway
+        if g is None:
+            return None
+        if g.y_star_m is not None or g.f_star_hz is not None:
+            if g.y_star_m is None or g.f_star_hz is None:
+                raise ScenarioError(
+                    "guideway.y_star_m", g.y_star_m, "give y_star_m and f_star_hz together"
+                )
+            span = _field_errors("guideway", lambda: Span.from_scales(
+                span_length_m=g.span_length_m, y_star_m=g.y_star_m, f_star_hz=g.f_star_hz,
+                vehicle_weight_n=vehicle_weight_n, damping_ratio=g.damping_ratio))  # fmt: skip
+        else:
+            if g.bending_stiffness_n_m2 is None or g.mass_per_length_kg_m is None:
+                raise ScenarioError(
+                    "guideway", None,
+                    "needs y_star_m and f_star_hz, "
+                    "or bending_stiffness_n_m2 and mass_per_length_kg_m",
+                )  # fmt: skip
+            ei, rho = g.bending_stiffness_n_m2, g.mass_per_length_kg_m
+            span = _field_errors("guideway", lambda: Span(
+                span_length_m=g.span_length_m, bending_stiffness_n_m2=ei,
+                mass_per_length_kg_m=rho, damping_ratio=g.damping_ratio))  # fmt: skip
+        beam = _field_errors("guideway", lambda: ContinuousBeam(
+            span=span, n_spans=g.spans_per_beam, n_modes=g.n_modes,
+            pier_stiffness_n_per_m=g.pier_stiffness_n_per_m))  # fmt: skip
+        return _field_errors(
+            "guideway",
+            lambda: Guideway(beam=beam, n_beams=g.n_beams, precamber_m=g.precamber_m),
         )
 
     def periodic_profiles(self) -> list[PeriodicProfile]:
@@ -350,9 +413,12 @@ def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> Sce
     scenario.roughness_model()
     scenario.periodic_profile()
     scenario.measured_profile()
-    if scenario.roughness is None and not scenario.profile:
+    scenario.guideway_model(9.81 * scenario.vehicle_model().cars[0].total_mass)
+    if scenario.roughness is None and not scenario.profile and scenario.guideway is None:
         raise ScenarioError(
-            "roughness", None, "a scenario needs [roughness] and/or at least one [[profile]]"
+            "roughness",
+            None,
+            "a scenario needs [roughness], at least one [[profile]] or a flexible [guideway]",
         )
     return scenario
 

@@ -139,3 +139,44 @@ def test_bad_input():
                                    pitch_inertia=1e6, pad_length_m=3.75)  # fmt: skip
     with pytest.raises(SolverError, match="undamped"):
         CoupledSolver().solve(bad, guideway, speed_m_per_s=V)
+
+
+def test_memory_does_not_grow_with_the_steps_when_only_metrics_are_kept():
+    import tracemalloc
+
+    car = two_suspension_car()
+    guideway = Guideway(beam=ContinuousBeam(span=study_span(0.01, 6.7), n_modes=4), n_beams=8)
+    solver = CoupledSolver(store_history=False, time_step_s=2e-4)
+    solver.solve(car, guideway, speed_m_per_s=V, duration_s=0.1)  # warm caches
+    peaks = []
+    for duration in (0.4, 1.6):  # 2,000 and 8,000 steps
+        tracemalloc.start()
+        solver.solve(car, guideway, speed_m_per_s=V, duration_s=duration)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[1] < 1.2 * peaks[0]
+    with_history = CoupledSolver(time_step_s=2e-4)
+    tracemalloc.start()
+    with_history.solve(car, guideway, speed_m_per_s=V, duration_s=1.6)
+    grown = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert grown > 1.5 * peaks[1]  # the check can fail: histories do grow
+
+
+def test_mirror_symmetry_of_a_symmetric_load_pattern_on_a_symmetric_beam():
+    """A symmetric train of loads crossing a symmetric two-span beam to the right gives, at
+    mirrored points, the deflection of the mirrored pattern crossing to the left."""
+    beam = ContinuousBeam(span=study_span(0.01, 6.7), n_spans=2, n_modes=8)
+    guideway = Guideway(beam=beam, n_beams=1)
+    length = beam.length_m
+    pattern = [(W / 4, -3.75), (W / 4, -21.25)]  # two bogies, trailing the first
+    solver = MovingLoadSolver(time_step_s=2e-4)
+    right = solver.solve(guideway, [MovingLoad(force_n=f, position_m=x, length_m=3.75) for f, x in pattern],
+                         speed_m_per_s=V, duration_s=0.6, points_m=[7.0, 12.5, 31.0])  # fmt: skip
+    left = solver.solve(guideway, [MovingLoad(force_n=f, position_m=length - x, length_m=3.75) for f, x in pattern],
+                        speed_m_per_s=-V, duration_s=0.6, points_m=[length - 7.0, length - 12.5, length - 31.0])  # fmt: skip
+    np.testing.assert_allclose(
+        right.deflection.values,
+        left.deflection.values,
+        atol=1e-9 * np.abs(right.deflection.values).max(),
+    )

@@ -177,12 +177,11 @@ class CoupledSolver:
         )
         check_positive("time_step_s", dt)
         n_steps = int(np.ceil(duration / dt))
-        t = np.arange(n_steps + 1, dtype=np.float64) * dt
-        window = (
-            (0.0, float(t[-1])) if window_s is None else (float(window_s[0]), float(window_s[1]))
-        )
-        if not (0.0 <= window[0] < window[1] <= t[-1] + 1e-12):
-            raise GuidewayValueError("window_s", window_s, f"must lie within [0, {t[-1]:.4g}] s")
+        n_times = n_steps + 1
+        t_end = n_steps * dt
+        window = (0.0, t_end) if window_s is None else (float(window_s[0]), float(window_s[1]))
+        if not (0.0 <= window[0] < window[1] <= t_end + 1e-12):
+            raise GuidewayValueError("window_s", window_s, f"must lie within [0, {t_end:.4g}] s")
 
         nv, m_in = model.n_dof, x_in.size
         starts = guideway.beam_starts_m()
@@ -241,7 +240,7 @@ class CoupledSolver:
 
         r = np.zeros(n)
         rd = np.zeros(n)
-        p0, dp0, z0, zd0 = (a[0] for a in operators(t[:1]))
+        p0, dp0, z0, zd0 = (a[0] for a in operators(np.zeros(1)))
         if irregularity is not None:
             r[:nv] = np.linalg.solve(kv, kg @ z0)
 
@@ -291,9 +290,10 @@ class CoupledSolver:
         peak = np.zeros(p_out)
         max_defl = np.full(midspans.size, -np.inf)
         max_moment = np.full(midspans.size, -np.inf)
-        hist_y = np.zeros((t.size, p_out)) if self.store_history else None
-        hist_d = np.zeros((t.size, midspans.size)) if self.store_history else None
-        hist_f = np.zeros((t.size, m_in)) if self.store_history else None
+        # only with store_history does memory grow with the number of steps
+        hist_y = np.zeros((n_times, p_out)) if self.store_history else None
+        hist_d = np.zeros((n_times, midspans.size)) if self.store_history else None
+        hist_f = np.zeros((n_times, m_in)) if self.store_history else None
         prev_sq: FloatArray | None = None
 
         def record(i: int, y: FloatArray, force: FloatArray, eta: FloatArray) -> None:
@@ -303,7 +303,7 @@ class CoupledSolver:
             np.maximum(max_defl, defl, out=max_defl)
             np.maximum(max_moment, moment, out=max_moment)
             sq = y * y
-            if window[0] - 1e-12 <= t[i] <= window[1] + 1e-12:
+            if window[0] - 1e-12 <= i * dt <= window[1] + 1e-12:
                 if prev_sq is not None:
                     sum_sq = sum_sq + 0.5 * (prev_sq + sq) * dt
                 prev_sq = sq
@@ -313,9 +313,9 @@ class CoupledSolver:
 
         y0, force0 = outputs(r, rd, rdd, p0, dp0, z0, zd0)
         record(0, y0, force0, r[nv:])
-        for c0_ in range(1, t.size, _CHUNK):
-            idx = np.arange(c0_, min(c0_ + _CHUNK, t.size))
-            ps, dps, zs, zds = operators(t[idx])
+        for c0_ in range(1, n_times, _CHUNK):
+            idx = np.arange(c0_, min(c0_ + _CHUNK, n_times))
+            ps, dps, zs, zds = operators(idx * dt)
             for local, i in enumerate(idx):
                 pred_d = r + dt * rd + (0.5 - beta) * dt * dt * rdd
                 pred_v = rd + (1 - gamma) * dt * rdd
@@ -338,6 +338,7 @@ class CoupledSolver:
         max_m = xr.DataArray(max_moment, dims="midspan", coords=coords, attrs={"units": "N m"})
         history = None
         if hist_y is not None and hist_d is not None and hist_f is not None:
+            t = np.arange(n_times) * dt
             history = outputs_to_dataset(
                 hist_y[None], model, leading_dims=("design", "time"), squeeze_design=True,
                 leading_coords={"time": ("time", t, {"units": "s"}),

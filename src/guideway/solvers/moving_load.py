@@ -66,10 +66,12 @@ class MovingLoadSolver:
         modal coordinates, velocities and generalised forces of every beam."""
         if not loads:
             raise GuidewayValueError("loads", loads, "needs at least one load")
-        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        speed = check_finite("speed_m_per_s", speed_m_per_s)  # negative: travel toward -x
+        if speed == 0.0:
+            raise GuidewayValueError("speed_m_per_s", speed_m_per_s, "must be non-zero")
         duration = check_positive("duration_s", duration_s)
         modes = guideway.beam.modes()
-        dt = self.time_step_s or default_time_step(guideway, speed, duration)
+        dt = self.time_step_s or default_time_step(guideway, abs(speed), duration)
         check_positive("time_step_s", dt)
         t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
         starts = guideway.beam_starts_m()

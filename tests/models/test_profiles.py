@@ -125,3 +125,20 @@ def test_bad_measured_profiles(tmp_path, text, needle):
     p.write_text(text, encoding="utf-8")
     with pytest.raises(GuidewayValueError, match=needle):
         MeasuredProfile.from_csv(p)
+
+
+def test_random_roughness_sample_has_the_band_mean_square():
+    from scipy.integrate import quad
+
+    from guideway.models.profiles import RandomRoughness
+
+    rough = RandomRoughness(roughness_coefficient=6.1e-8)
+    band = (2.0, 50.0)
+    profile = rough.sample(2000.0, spacing_m=0.2, wavelength_band_m=band, seed=11)
+    expected = quad(rough.spatial_psd, 1 / band[1], 1 / band[0])[0]
+    got = float(np.mean(profile.elevation_m**2))
+    assert got == pytest.approx(expected, rel=0.1)  # random phases: within sampling error
+    again = rough.sample(2000.0, spacing_m=0.2, wavelength_band_m=band, seed=11)
+    np.testing.assert_array_equal(again.elevation_m, profile.elevation_m)
+    with pytest.raises(GuidewayValueError, match="wavelength_band_m"):
+        rough.sample(100.0, spacing_m=1.0, wavelength_band_m=(1.0, 10.0))

@@ -84,3 +84,26 @@ def test_reference_writes_fig_5_1(tmp_path):
     assert vc[-1] == pytest.approx(2.0)
     assert np.max(np.diff(vc)) <= 0.05 + 1e-9
     assert (out / "fig_5_1.png").exists()
+
+
+def test_train_speed_sweep_columns_and_trend():
+    from guideway.studies.flexible import train_speed_sweep
+
+    df = train_speed_sweep("II", 3.5, "single", 1, 0.01, [60.0, 125.0], workers=2)
+    assert list(df.columns[:2]) == ["speed_m_per_s", "crossing_frequency_ratio"]
+    assert df["crossing_frequency_ratio"].iloc[1] == pytest.approx(
+        2 * df["crossing_frequency_ratio"].iloc[0] * 125 / 120
+    )
+    assert df["acc_rms_g_front"].iloc[1] > df["acc_rms_g_front"].iloc[0]
+
+
+def test_a_sampled_random_profile_on_flexible_spans():
+    from guideway.models.profiles import RandomRoughness
+
+    rough = RandomRoughness(roughness_coefficient=6.1e-8)
+    profile = rough.sample(
+        600.0, spacing_m=0.1, wavelength_band_m=(1.0, 100.0), seed=3, start_m=-100.0
+    )
+    smooth = run_train("II", 3.5, "single", 1, 0.005, 9.4)
+    rough_run = run_train("II", 3.5, "single", 1, 0.005, 9.4, irregularity=profile)
+    assert rough_run.acc_rms_g_front > smooth.acc_rms_g_front

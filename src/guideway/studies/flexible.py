@@ -42,6 +42,7 @@ __all__ = [
     "section_5_3",
     "span_design",
     "table_5_3",
+    "train_speed_sweep",
 ]
 
 G = 9.81
@@ -138,10 +139,12 @@ def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
 
 def run_train(
     model: str, f_u_hz: float, span_type: str, train_cars: int, y_star_m: float,
-    f_star_hz: float | None = None,
+    f_star_hz: float | None = None, speed_m_per_s: float = SPEED, irregularity: Any = None,
 ) -> TrainRun:  # fmt: skip
-    """One [NMI92 §5.3] run: a train of ``train_cars`` six-suspension cars at 125 m/s over a
-    chain of single spans or two-span continuous beams."""
+    """One [NMI92 §5.3] run: a train of ``train_cars`` six-suspension cars (125 m/s by default)
+    over a chain of single spans or two-span continuous beams, optionally with an
+    ``irregularity`` profile (span-periodic, measured or a sampled random one)."""
+    speed = check_positive("speed_m_per_s", speed_m_per_s)
     span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
     car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
     train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
@@ -153,10 +156,10 @@ def run_train(
     )
     train_length = NMI92_FLEX_SPAN_M * train_cars
     # window: one span period, starting when the rear of the train is 5 spans in
-    t0 = (5 * NMI92_FLEX_SPAN_M + train_length) / SPEED
-    window = (t0, t0 + NMI92_FLEX_SPAN_M / SPEED)
+    t0 = (5 * NMI92_FLEX_SPAN_M + train_length) / speed
+    window = (t0, t0 + NMI92_FLEX_SPAN_M / speed)
     res = CoupledSolver(store_history=False, standard_gravity=G).solve(
-        train, guideway, speed_m_per_s=SPEED, window_s=window
+        train, guideway, speed_m_per_s=speed, window_s=window, irregularity=irregularity
     )
     acc = res.rms.acceleration
     loc = acc.point_location.values
@@ -205,6 +208,37 @@ def section_5_3(
             }
         )  # fmt: skip
     return pd.DataFrame(rows, columns=SECTION_5_3_COLUMNS)
+
+
+def _speed_case(args: tuple[str, float, str, int, float, float]) -> TrainRun:
+    model, f_u, span_type, cars, y_star, speed = args
+    return run_train(model, f_u, span_type, cars, y_star, speed_m_per_s=speed)
+
+
+def train_speed_sweep(
+    model: str,
+    f_u_hz: float,
+    span_type: str,
+    train_cars: int,
+    y_star_m: float,
+    speeds_m_per_s: Sequence[float],
+    *,
+    workers: int | None = None,
+) -> pd.DataFrame:
+    """Train metrics versus speed (crossing-frequency ratio) on one span design."""
+    cases = [(model, f_u_hz, span_type, train_cars, y_star_m, v) for v in speeds_m_per_s]
+    runs = _map(_speed_case, cases, workers or default_workers())
+    span = span_for(y_star_m)
+    return pd.DataFrame(
+        [
+            {
+                "speed_m_per_s": v,
+                "crossing_frequency_ratio": span.crossing_frequency_ratio(v),
+                **dataclasses.asdict(run),
+            }
+            for v, run in zip(speeds_m_per_s, runs, strict=True)
+        ]
+    )
 
 
 def _worst(args: tuple[str, float, str, float]) -> tuple[float, float]:

@@ -269,7 +269,7 @@ def tolerance_table(
             amp_quantity: float(tol["amplitude"]) * amp_scale,
             "gap_rms_cm": float(tol["gap_rms_m"]) * 100.0,
         }
-        if progress:
+        if progress and ((i + 1) % 8 == 0 or i + 1 == len(designs)):
             progress(f"Table {table}", i + 1, len(designs))
     out = cases.copy()
     out["value"] = [

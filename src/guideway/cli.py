@@ -10,7 +10,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 import click
 
@@ -194,6 +194,102 @@ def tolerance(scenario: Path, out_dir: Path | None) -> None:
             f"gap {rec['gap_rms_m'] * 100:.3f} cm)"
         )
     click.echo(f"Wrote {', '.join(str(p) for p in written)}")
+
+
+@main.command()
+@click.argument("scenario", type=click.Path(path_type=Path))
+@click.option(
+    "--store",
+    "store_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="SQLite results store (created or resumed).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 256),
+    default=2,
+    show_default=True,
+    help="Local worker processes.",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="An existing Dask scheduler, e.g. tcp://host:8786.",
+)
+@click.option("--serial", is_flag=True, help="Run in this process (no pool).")
+@click.option("--yes", is_flag=True, help="Confirm a sweep larger than [sweep] max_cases.")
+@click.option(
+    "--export",
+    "export_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Also write results.nc, results.parquet and results.csv here.",
+)
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar (for logs).")
+@_clean_errors
+def sweep(
+    scenario: Path,
+    store_path: Path,
+    workers: int,
+    scheduler: str | None,
+    serial: bool,
+    yes: bool,
+    export_dir: Path | None,
+    quiet: bool,
+) -> None:
+    """Run the [sweep] of SCENARIO (a scenario plus [[sweep.axis]] entries), resumably.
+
+    Every finished case is committed to the store at once; rerunning skips finished cases
+    (failed ones are retried). Exit status 3 if some cases failed (they are recorded with
+    their message), 0 otherwise.
+    """
+    from tqdm import tqdm
+
+    from guideway.io.sweep_cases import evaluate_case, load_sweep
+    from guideway.studies.sweeps import ResultStore, run_sweep
+
+    base, spec, text = load_sweep(scenario)
+    click.echo(f"Sweep '{base['name']}': {spec.n_cases} cases ({spec.mode} of "
+               f"{' x '.join(str(len(a.values)) for a in spec.axes)}) -> {store_path}")  # fmt: skip
+    if spec.n_cases > spec.max_cases and not yes:
+        raise GuidewayValueError(
+            "sweep", spec.n_cases,
+            f"more cases than max_cases = {spec.max_cases}; rerun with --yes to confirm",
+        )  # fmt: skip
+    cases = spec.cases(base)
+    with ResultStore(store_path) as store:
+        store.set_meta(toolkit_version=__version__, scenario=text, sweep_mode=spec.mode,
+                       sweep_axes=",".join(a.path for a in spec.axes))  # fmt: skip
+        bar = tqdm(total=spec.n_cases, disable=quiet, unit="case", dynamic_ncols=True)
+        already = len(store.finished_keys() & {c.key for c in cases})
+        bar.update(already)
+
+        def progress(done: int, total: int) -> None:
+            bar.update(1)
+
+        executor: Literal["auto", "serial", "processes", "dask"] = (
+            "serial" if serial else ("dask" if scheduler else "auto")
+        )
+        summary = run_sweep(cases, evaluate_case, store, executor=executor, workers=workers,
+                            scheduler=scheduler, progress=progress)  # fmt: skip
+        bar.close()
+        click.echo(f"done {summary.done}, skipped (already finished) {summary.skipped}, "
+                   f"failed {summary.failed} of {summary.total}")  # fmt: skip
+        if export_dir is not None:
+            export_dir.mkdir(parents=True, exist_ok=True)
+            ds = store.dataset(spec)
+            ds.to_netcdf(export_dir / "results.nc", engine="scipy")
+            frame = store.frame()
+            frame.to_parquet(export_dir / "results.parquet", index=False)
+            frame.to_csv(export_dir / "results.csv", index=False)
+            click.echo(f"Exported to {export_dir}")
+    if summary.failed:
+        click.echo(
+            f"{summary.failed} case(s) failed; see the 'error' column of the store", err=True
+        )
+        sys.exit(3)
 
 
 if __name__ == "__main__":  # pragma: no cover

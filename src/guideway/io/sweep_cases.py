@@ -1,0 +1,142 @@
+"""Sweeps of scenario files: the ``[sweep]`` table, parameter-path checks and the case
+evaluator used by ``guideway sweep``.
+
+A sweep file is a scenario plus::
+
+    [sweep]
+    mode = "cross"            # or "zip"
+    max_cases = 100000        # larger sweeps need --yes
+    [[sweep.axis]]
+    path = "suspension.zeta_s"
+    values = [0.1, 0.25, 0.5]
+    [[sweep.axis]]
+    path = "operation.speed_m_per_s"
+    range = [100.0, 150.0, 6]     # start, stop, count
+
+Each case's metrics (flat, scalar): for what the scenario asks, ``{kind}.acc_rms_g.{center,
+front, rear, max}`` (front/rear/centre of car 0; max over every point of the train),
+``{kind}.gap_rms_m.max``, and for a flexible guideway ``coupled.max_deflection_over_ystar``;
+``kind`` is ``random``, ``periodic`` or ``coupled``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, ScenarioError, closest_match
+from guideway.io.scenario import PROFILE_SECTIONS, Scenario, parse_scenario
+from guideway.solvers.coupled import CoupledSolver
+from guideway.solvers.periodic import PeriodicSteadyStateSolver
+from guideway.solvers.random import RandomResponseSolver
+from guideway.solvers.results import select_location
+from guideway.studies.sweeps import SweepSpec
+
+__all__ = ["evaluate_case", "load_sweep", "valid_paths"]
+
+
+def valid_paths() -> list[str]:
+    """Every parameter path a sweep axis may address."""
+    paths = []
+    for section, field in Scenario.model_fields.items():
+        annotation = field.annotation
+        sub = getattr(annotation, "model_fields", None)
+        if sub is None:
+            for arg in getattr(annotation, "__args__", ()):
+                sub = getattr(arg, "model_fields", None) or sub
+        if section == "profile":
+            for cls in PROFILE_SECTIONS.values():
+                paths += [f"profile.0.{f}" for f in cls.model_fields if f != "type"]
+        elif sub:
+            paths += [f"{section}.{f}" for f in sub]
+        else:
+            paths.append(section)
+    return sorted(set(paths))
+
+
+def _check_path(path: str, index: int) -> None:
+    known = valid_paths()
+    parts = path.split(".")
+    generic = (
+        ".".join(["profile", "0", *parts[2:]]) if parts[0] == "profile" and len(parts) > 2 else path
+    )
+    if generic in known:
+        return
+    guess = closest_match(path, known)
+    raise GuidewayValueError(
+        f"sweep.axis[{index}].path", path, "is not a parameter of the scenario",
+        hint=f"did you mean '{guess}'?" if guess else "",
+    )  # fmt: skip
+
+
+def load_sweep(path: str | Path) -> tuple[dict[str, Any], SweepSpec, str]:
+    """Read a sweep file: the base scenario dictionary (validated), the sweep and the text."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError("scenario", str(p), "file not found")
+    text = p.read_text(encoding="utf-8")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("scenario", str(p), f"is not valid TOML: {exc}") from None
+    table = data.pop("sweep", None)
+    if table is None:
+        raise ScenarioError(
+            "sweep", None, "a sweep file needs a [sweep] table with [[sweep.axis]] entries"
+        )
+    data.setdefault("name", p.stem)
+    spec = SweepSpec.from_table(table)
+    for i, axis in enumerate(spec.axes):
+        _check_path(axis.path, i)
+    if isinstance(data.get("profile"), dict):
+        data["profile"] = [data["profile"]]
+    for prof in data.get("profile", []):
+        if isinstance(prof, dict) and isinstance(prof.get("csv"), str):
+            prof["csv"] = str(p.parent / prof["csv"])
+    parse_scenario(data)  # the base case must be valid
+    return data, spec, text
+
+
+def _metrics(prefix: str, rms: xr.Dataset, g: float) -> dict[str, float]:
+    acc = rms["acceleration"]
+    out = {
+        f"{prefix}.acc_rms_g.max": float(acc.max()) / g,
+        f"{prefix}.gap_rms_m.max": float(rms["gap"].max()),
+    }
+    for loc in ("center", "front", "rear"):
+        out[f"{prefix}.acc_rms_g.{loc}"] = float(select_location(rms, "acceleration", loc)) / g
+    return out
+
+
+def evaluate_case(resolved: dict[str, Any]) -> dict[str, float]:
+    """Metrics of one resolved scenario dictionary (see the module docstring)."""
+    sc = parse_scenario(resolved)
+    vehicle = sc.vehicle_model()
+    speed = sc.operation.speed_m_per_s
+    g = sc.outputs.standard_gravity
+    metrics: dict[str, float] = {}
+    roughness = sc.roughness_model()
+    if roughness is not None:
+        res = RandomResponseSolver(band_hz=sc.outputs.band_hz).solve(
+            vehicle, speed_m_per_s=speed, roughness=roughness
+        )
+        metrics.update(_metrics("random", res.rms, g))
+    periodic = sc.periodic_profile()
+    weight = g * sum(c.total_mass for c in vehicle.cars) / vehicle.n_cars
+    guideway = sc.guideway_model(weight)
+    if guideway is not None:
+        assert sc.guideway is not None
+        run = CoupledSolver(
+            time_step_s=sc.guideway.time_step_s, store_history=False, standard_gravity=g
+        ).solve(vehicle, guideway, speed_m_per_s=speed, irregularity=periodic)
+        metrics.update(_metrics("coupled", run.rms, g))
+        metrics["coupled.max_deflection_over_ystar"] = float(run.max_deflection_m.max()) / (
+            guideway.beam.span.y_star_m(weight)
+        )
+    elif periodic is not None:
+        steady = PeriodicSteadyStateSolver().solve(vehicle, profile=periodic, speed_m_per_s=speed)
+        metrics.update(_metrics("periodic", steady.rms, g))
+    return metrics

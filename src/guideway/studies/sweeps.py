@@ -1,0 +1,435 @@
+"""Parameter sweeps: case expansion, a resumable results store, and execution.
+
+A sweep is a base scenario (a nested dictionary, as read from TOML) plus axes, each a
+parameter ``path`` (``"suspension.zeta_s"``) and its values, combined either ``cross``
+(every combination) or ``zip`` (element by element). Every case is keyed by a stable hash
+of its fully resolved parameters, so a rerun of the same sweep skips what is finished.
+
+The store (:class:`ResultStore`) is an embedded SQLite file: each finished case is
+committed as it completes (a killed run loses at most the cases in flight); failures are
+recorded with their message and do not stop the sweep; the toolkit version and the
+scenario text are kept. Execution runs in-process, on a local process pool, or on an
+existing Dask distributed cluster; results are identical either way (each case is a
+deterministic function of its parameters).
+
+What a case computes is injected (``evaluate``: resolved parameters -> flat metrics), so this
+module knows nothing of scenario files; :mod:`guideway.io.sweep_cases` provides the
+scenario-based evaluator.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import datetime as dt
+import hashlib
+import itertools
+import json
+import sqlite3
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from guideway.errors import GuidewayValueError, closest_match
+
+__all__ = [
+    "DEFAULT_MAX_CASES",
+    "Axis",
+    "Case",
+    "ResultStore",
+    "SweepSpec",
+    "SweepSummary",
+    "run_sweep",
+]
+
+#: larger sweeps are refused unless confirmed
+DEFAULT_MAX_CASES = 100_000
+
+Evaluate = Callable[[dict[str, Any]], dict[str, float]]
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Axis:
+    """One sweep axis: a parameter ``path`` (dot-separated) and its values."""
+
+    path: str
+    values: tuple[Any, ...]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.path, str) or not self.path:
+            raise GuidewayValueError(
+                "sweep.axis.path", self.path, "must be a dotted parameter path"
+            )
+        if len(self.values) == 0:
+            raise GuidewayValueError(
+                f"sweep.axis[{self.path}].values", [], "an axis needs at least one value"
+            )
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any], index: int) -> Axis:
+        """From ``{path, values}`` or ``{path, range = [start, stop, count]}`` (linspace)."""
+        where = f"sweep.axis[{index}]"
+        unknown = set(table) - {"path", "values", "range"}
+        if unknown:
+            key = sorted(unknown)[0]
+            guess = closest_match(key, ["path", "values", "range"])
+            raise GuidewayValueError(
+                f"{where}.{key}",
+                table[key],
+                "unknown key; allowed: path, values, range",
+                hint=f"did you mean '{guess}'?" if guess else "",
+            )
+        if "path" not in table:
+            raise GuidewayValueError(f"{where}.path", None, "is required")
+        if ("values" in table) == ("range" in table):
+            raise GuidewayValueError(where, table, "give exactly one of 'values' or 'range'")
+        if "range" in table:
+            rng = table["range"]
+            if not (
+                isinstance(rng, list) and len(rng) == 3 and isinstance(rng[2], int) and rng[2] >= 1
+            ):
+                raise GuidewayValueError(
+                    f"{where}.range", rng, "must be [start, stop, count] with count >= 1"
+                )
+            values = tuple(float(v) for v in np.linspace(float(rng[0]), float(rng[1]), rng[2]))
+        else:
+            values = tuple(table["values"]) if isinstance(table["values"], list) else ()
+            if not values:
+                raise GuidewayValueError(
+                    f"{where}.values", table["values"], "must be a non-empty list"
+                )
+        return cls(path=str(table["path"]), values=values)
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Case:
+    """One case: its position in the sweep, the axis values, the resolved parameters and key."""
+
+    index: int
+    overrides: dict[str, Any]
+    resolved: dict[str, Any]
+    key: str
+
+
+def case_key(resolved: dict[str, Any]) -> str:
+    """Stable SHA-256 of the fully resolved parameters (sorted-key JSON)."""
+    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def set_path(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+    """A deep copy of ``data`` with ``path`` (``a.b.c``; ``profile.0.camber_m`` for lists) set."""
+    out = copy.deepcopy(data)
+    node: Any = out
+    parts = path.split(".")
+    for part in parts[:-1]:
+        node = node[int(part)] if isinstance(node, list) else node.setdefault(part, {})
+    last = parts[-1]
+    if isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+    return out
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class SweepSpec:
+    """Axes and how they combine (``cross`` or ``zip``)."""
+
+    axes: tuple[Axis, ...]
+    mode: Literal["cross", "zip"] = "cross"
+    max_cases: int = DEFAULT_MAX_CASES
+
+    def __post_init__(self) -> None:
+        if not self.axes:
+            raise GuidewayValueError("sweep.axis", [], "a sweep needs at least one axis")
+        if self.mode not in ("cross", "zip"):
+            raise GuidewayValueError("sweep.mode", self.mode, "must be 'cross' or 'zip'")
+        if self.mode == "zip":
+            lengths = {a.path: len(a.values) for a in self.axes}
+            if len(set(lengths.values())) > 1:
+                raise GuidewayValueError(
+                    "sweep.axis", lengths, "zipped axes must have equal lengths"
+                )
+        paths = [a.path for a in self.axes]
+        if len(set(paths)) != len(paths):
+            raise GuidewayValueError("sweep.axis", paths, "each path may appear once")
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any]) -> SweepSpec:
+        unknown = set(table) - {"axis", "mode", "max_cases"}
+        if unknown:
+            key = sorted(unknown)[0]
+            guess = closest_match(key, ["axis", "mode", "max_cases"])
+            raise GuidewayValueError(
+                f"sweep.{key}",
+                table[key],
+                "unknown key; allowed: axis, mode, max_cases",
+                hint=f"did you mean 'sweep.{guess}'?" if guess else "",
+            )
+        axes = table.get("axis", [])
+        if not isinstance(axes, list):
+            raise GuidewayValueError(
+                "sweep.axis", axes, "must be an array of tables [[sweep.axis]]"
+            )
+        return cls(
+            axes=tuple(Axis.from_table(a, i) for i, a in enumerate(axes)),
+            mode=table.get("mode", "cross"),
+            max_cases=int(table.get("max_cases", DEFAULT_MAX_CASES)),
+        )
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        if self.mode == "zip":
+            return (len(self.axes[0].values),)
+        return tuple(len(a.values) for a in self.axes)
+
+    @property
+    def n_cases(self) -> int:
+        return int(np.prod(self.shape))
+
+    def cases(self, base: dict[str, Any]) -> list[Case]:
+        """Every case of the sweep, in order (C order over the axes for ``cross``)."""
+        if self.mode == "zip":
+            combos: Iterable[tuple[Any, ...]] = zip(*(a.values for a in self.axes), strict=True)
+        else:
+            combos = itertools.product(*(a.values for a in self.axes))
+        out = []
+        for i, combo in enumerate(combos):
+            resolved = base
+            overrides = {}
+            for axis, value in zip(self.axes, combo, strict=True):
+                resolved = set_path(resolved, axis.path, value)
+                overrides[axis.path] = value
+            out.append(
+                Case(index=i, overrides=overrides, resolved=resolved, key=case_key(resolved))
+            )
+        return out
+
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS cases (
+    key TEXT PRIMARY KEY,
+    case_index INTEGER NOT NULL,
+    overrides TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('done', 'failed')),
+    metrics TEXT,
+    error TEXT,
+    finished_at TEXT NOT NULL
+);
+"""
+
+
+class ResultStore:
+    """Embedded SQLite store of finished sweep cases (one row per case key)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._db = sqlite3.connect(self.path, timeout=30.0)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=FULL")
+        self._db.executescript(_SCHEMA)
+        self._db.commit()
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def set_meta(self, **values: str) -> None:
+        with self._db:
+            self._db.executemany(
+                "INSERT INTO meta(name, value) VALUES (?, ?) "
+                "ON CONFLICT(name) DO UPDATE SET value = excluded.value",
+                list(values.items()),
+            )
+
+    def meta(self) -> dict[str, str]:
+        return dict(self._db.execute("SELECT name, value FROM meta").fetchall())
+
+    def finished_keys(self) -> set[str]:
+        return {k for (k,) in self._db.execute("SELECT key FROM cases WHERE status = 'done'")}
+
+    def record(self, case: Case, *, metrics: dict[str, float] | None, error: str | None) -> None:
+        """Commit one case (replacing an earlier failure of the same key)."""
+        status = "done" if error is None else "failed"
+        now = dt.datetime.now(dt.UTC).isoformat()
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO cases"
+                "(key, case_index, overrides, status, metrics, error, finished_at)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (
+                    case.key,
+                    case.index,
+                    json.dumps(case.overrides, default=str),
+                    status,
+                    None if metrics is None else json.dumps(metrics),
+                    error,
+                    now,
+                ),
+            )
+
+    def frame(self) -> pd.DataFrame:
+        """One row per stored case: index, axis values, status, error, metrics, finished_at."""
+        rows = []
+        for key, index, overrides, status, metrics, error, finished in self._db.execute(
+            "SELECT key, case_index, overrides, status, metrics, error, finished_at "
+            "FROM cases ORDER BY case_index"
+        ):
+            row: dict[str, Any] = {
+                "case": index,
+                "key": key,
+                "status": status,
+                "error": error or "",
+            }
+            row.update(json.loads(overrides))
+            row.update(json.loads(metrics) if metrics else {})
+            row["finished_at"] = finished
+            rows.append(row)
+        return pd.DataFrame(rows)
+
+    def dataset(self, spec: SweepSpec) -> xr.Dataset:
+        """Labelled N-d results: dims are the axes (``cross``) or ``case`` (``zip``). Failed
+        or missing cases are NaN and flagged by the ``status`` variable."""
+        frame = self.frame()
+        metric_cols = [
+            c
+            for c in frame.columns
+            if c
+            not in {"case", "key", "status", "error", "finished_at"} | {a.path for a in spec.axes}
+        ]
+        shape = spec.shape
+        n = spec.n_cases
+        status = np.full(n, "missing", dtype=object)
+        data = {m: np.full(n, np.nan) for m in metric_cols}
+        for _, row in frame.iterrows():
+            i = int(row["case"])
+            status[i] = row["status"]
+            for m in metric_cols:
+                value = row[m]
+                data[m][i] = float(value) if value is not None and not pd.isna(value) else np.nan
+        if spec.mode == "zip":
+            dims: tuple[str, ...] = ("case",)
+            coords: dict[str, Any] = {_dim(a.path): ("case", list(a.values)) for a in spec.axes}
+        else:
+            dims = tuple(_dim(a.path) for a in spec.axes)
+            coords = {_dim(a.path): list(a.values) for a in spec.axes}
+        variables = {m: (dims, v.reshape(shape)) for m, v in data.items()}
+        variables["status"] = (dims, status.astype(str).reshape(shape))
+        # ("mode" would clash with the NetCDF writer's own attribute of that name)
+        attrs = {("sweep_" + k if k == "mode" else k): v for k, v in self.meta().items()}
+        return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def _dim(path: str) -> str:
+    return path.replace(".", "__")
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSummary:
+    total: int
+    skipped: int
+    done: int
+    failed: int
+
+
+def run_sweep(
+    cases: Sequence[Case],
+    evaluate: Evaluate,
+    store: ResultStore,
+    *,
+    executor: Literal["auto", "serial", "processes", "dask"] = "auto",
+    workers: int = 2,
+    scheduler: str | None = None,
+    scheduler_timeout_s: float = 10.0,
+    progress: Callable[[int, int], None] | None = None,
+) -> SweepSummary:
+    """Run every case not yet finished in ``store``; commit each as it completes.
+
+    ``executor="auto"``: Dask if ``scheduler`` is given, else in-process for up to 16
+    pending cases and a local process pool of ``workers`` beyond.
+    """
+    finished = store.finished_keys()
+    pending = [c for c in cases if c.key not in finished]
+    skipped = len(cases) - len(pending)
+    if executor == "auto":
+        executor = (
+            "dask"
+            if scheduler
+            else ("serial" if len(pending) <= 16 or workers <= 1 else "processes")
+        )
+    done = failed = 0
+
+    def commit(case: Case, outcome: tuple[dict[str, float] | None, str | None]) -> None:
+        nonlocal done, failed
+        metrics, error = outcome
+        store.record(case, metrics=metrics, error=error)
+        if error is None:
+            done += 1
+        else:
+            failed += 1
+        if progress:
+            progress(done + failed, len(pending))
+
+    if executor == "serial":
+        for case in pending:
+            commit(case, _safe(evaluate, case.resolved))
+    elif executor == "processes":
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(_safe, evaluate, c.resolved): c for c in pending}
+            for fut in as_completed(futures):
+                commit(futures[fut], fut.result())
+    elif executor == "dask":
+        if not scheduler:
+            raise GuidewayValueError(
+                "scheduler", scheduler, "the dask executor needs a scheduler address"
+            )
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+
+        try:
+            client: Any = Client(scheduler, timeout=f"{scheduler_timeout_s}s")
+        except (OSError, TimeoutError) as exc:
+            raise GuidewayValueError(
+                "scheduler",
+                scheduler,
+                f"no Dask scheduler answered within {scheduler_timeout_s:g} s "
+                f"({type(exc).__name__})",
+            ) from None
+        try:
+            by_key: dict[str, Case] = {}
+            submitted = []
+            for c in pending:
+                fut = client.submit(_safe, evaluate, c.resolved, pure=False, key=f"case-{c.key}")
+                by_key[fut.key] = c
+                submitted.append(fut)
+            for fut in dask_completed(submitted):
+                commit(by_key[fut.key], fut.result())
+        finally:
+            client.close()
+    else:
+        raise GuidewayValueError("executor", executor, "must be auto, serial, processes or dask")
+    return SweepSummary(total=len(cases), skipped=skipped, done=done, failed=failed)
+
+
+def _safe(
+    evaluate: Evaluate, resolved: dict[str, Any]
+) -> tuple[dict[str, float] | None, str | None]:
+    """Run one case; a failure is returned as its message, never raised."""
+    try:
+        return {k: float(v) for k, v in evaluate(resolved).items()}, None
+    except Exception as exc:  # a failing case is a recorded status, not a crashed sweep
+        return None, f"{type(exc).__name__}: {exc}"

@@ -292,5 +292,24 @@ def sweep(
         sys.exit(3)
 
 
+@main.command()
+@click.argument("source", type=click.Path(path_type=Path))
+@click.option(
+    "--out",
+    "out_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="HTML file to write (default: beside the source).",
+)
+@_clean_errors
+def report(source: Path, out_path: Path | None) -> None:
+    """Write one self-contained HTML report for SOURCE: a sweep results store, or a folder
+    written by `guideway reference` (figures embedded, no external resources)."""
+    from guideway.io.html_report import write_report
+
+    target = write_report(source, out_path)
+    click.echo(f"Report: {target.resolve()}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -243,3 +243,12 @@ def test_run_a_train_on_a_flexible_guideway(tmp_path):
     result = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "o")])
     assert result.exit_code == 2
     assert "give y_star_m and f_star_hz together" in result.output
+
+
+def test_sweep_benchmark_runs():
+    script = REPO / "benchmarks" / "bench_sweeps.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--small"], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "coupled time-domain" in proc.stdout

@@ -36,7 +36,8 @@ def _table_file(df: pd.DataFrame) -> pd.DataFrame:
 def write_reference_study(
     result: ReferenceStudyResult, out_dir: str | Path, *, plots: bool = True
 ) -> Path:
-    """Write every file of the study to ``out_dir``; returns the report's path."""
+    """Write every file of the study to ``out_dir`` (CSV files, figures, ``report.md`` and the
+    self-contained ``report.html``); returns the HTML report's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     result.table_1_1.to_csv(out / "table_1_1.csv", index=False)
@@ -86,9 +87,10 @@ def write_reference_study(
             fig.savefig(out / name, dpi=130)
             plt.close(fig)
             figures.append(name)
-    report = out / "report.md"
-    report.write_text(_report_markdown(result, figures), encoding="utf-8")
-    return report
+    (out / "report.md").write_text(_report_markdown(result, figures), encoding="utf-8")
+    from guideway.io.html_report import write_report
+
+    return write_report(out, out / "report.html")
 
 
 def _period_figure() -> tuple[Any, Any]:

@@ -1,0 +1,200 @@
+"""Self-contained HTML reports (no external resources; figures embedded as data URIs).
+
+* :func:`sweep_report` — a results store: scenario, counts, the results table (failed cases
+  highlighted) and figures of the main metrics against the sweep axes.
+* :func:`reference_report` — a reference-study folder: agreement summary, published vs
+  computed tables with the values outside the printed digit highlighted, every figure.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from collections.abc import Iterable
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["reference_report", "sweep_report", "write_report"]
+
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 1200px; color: #222; }
+h1 { font-size: 1.6rem; }
+h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; font-size: 0.8rem; margin: 0.5rem 0; }
+th, td { border: 1px solid #ddd; padding: 2px 6px; text-align: right; }
+th { background: #f3f3f3; position: sticky; top: 0; }
+tr.off td, tr.failed td { background: #ffe3e0; }
+.wrap { max-height: 480px; overflow: auto; border: 1px solid #eee; }
+figure { margin: 1rem 0; } img { max-width: 100%; border: 1px solid #eee; }
+pre { background: #f7f7f7; padding: 0.6rem; font-size: 0.8rem; overflow: auto; }
+.note { color: #555; font-size: 0.9rem; }
+"""
+
+
+def _table(
+    frame: pd.DataFrame,
+    *,
+    highlight: Iterable[bool] | None = None,
+    css: str = "off",
+    max_rows: int = 2000,
+) -> str:
+    flags = list(highlight) if highlight is not None else [False] * len(frame)
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
+    rows = []
+    for flag, (_, row) in zip(flags[:max_rows], frame.head(max_rows).iterrows(), strict=False):
+        cells = "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in row)
+        rows.append(f'<tr class="{css}">{cells}</tr>' if flag else f"<tr>{cells}</tr>")
+    more = (
+        f'<p class="note">{len(frame) - max_rows} more rows in the data files.</p>'
+        if len(frame) > max_rows
+        else ""
+    )
+    body = "".join(rows)
+    return (
+        f'<div class="wrap"><table><thead><tr>{head}</tr></thead>'
+        f"<tbody>{body}</tbody></table></div>{more}"
+    )
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, float):
+        return "" if v != v else f"{v:.5g}"
+    return str(v)
+
+
+def _img(png: bytes, caption: str) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return (
+        f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
+
+
+def _page(title: str, body: str) -> str:
+    return (
+        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
+        f"<title>{html.escape(title)}</title>"
+        f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>{body}</body></html>"
+    )
+
+
+def reference_report(folder: str | Path) -> str:
+    """HTML for a folder written by ``guideway reference``."""
+    root = Path(folder)
+    parts = [
+        '<p class="note">Recomputation of [NMI92] and the [PH] design example; '
+        "highlighted rows lie outside one unit of the printed last digit.</p>"
+    ]
+    summary = root / "summary.csv"
+    if summary.exists():
+        parts += ["<h2>Agreement with the published values</h2>", _table(pd.read_csv(summary))]
+    for path in sorted(root.glob("comparison_*.csv")):
+        df = pd.read_csv(path, dtype={"mass_ratio": str})
+        name = path.stem.removeprefix("comparison_").replace("_", ".")
+        published = df[df["published"].notna()] if "published" in df else df.iloc[0:0]
+        parts.append(f"<h2>Table {html.escape(name)}</h2>")
+        if len(published):
+            off = ~published["within_printed_digit"].astype(str).str.lower().eq("true")
+            cols = [c for c in published.columns if c not in ("table", "input", "note")]
+            parts.append(
+                f'<p class="note">{len(df)} rows computed; {len(published)} published, '
+                f"{int(off.sum())} outside the printed digit.</p>"
+            )
+            parts.append(_table(published[cols], highlight=off))
+        else:
+            cols = [
+                c
+                for c in df.columns
+                if c not in ("published", "relative_error", "within_printed_digit")
+            ]
+            parts.append(
+                f'<p class="note">{len(df)} rows computed (no published values shipped).</p>'
+            )
+            parts.append(_table(df[cols], max_rows=400))
+    for stem in ("table_5_3", "section_5_3", "table_1_1", "ph_cg_offset"):
+        path = root / f"{stem}.csv"
+        if path.exists():
+            parts += [f"<h2>{stem.replace('_', ' ')}</h2>", _table(pd.read_csv(path))]
+    figures = sorted(root.glob("*.png"))
+    if figures:
+        parts.append("<h2>Figures</h2>")
+        parts += [_img(p.read_bytes(), p.stem.replace("_", " ")) for p in figures]
+    return _page("guideway reference study", "".join(parts))
+
+
+def sweep_report(store_path: str | Path) -> str:
+    """HTML for a sweep results store."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from guideway.studies.sweeps import ResultStore
+
+    with ResultStore(store_path) as store:
+        frame = store.frame()
+        meta = store.meta()
+    axes = [a for a in meta.get("sweep_axes", "").split(",") if a]
+    status = frame["status"] if len(frame) else pd.Series([], dtype=str)
+    n_done, n_failed = int((status == "done").sum()), int((status == "failed").sum())
+    mode = html.escape(meta.get("sweep_mode", ""))
+    parts = [
+        f'<p class="note">toolkit {html.escape(meta.get("toolkit_version", "?"))}, '
+        f"{len(frame)} cases stored: {n_done} done, {n_failed} failed; "
+        f"axes {html.escape(', '.join(axes))} ({mode}).</p>"
+    ]
+    if "scenario" in meta:
+        parts += ["<h2>Scenario</h2>", f"<pre>{html.escape(meta['scenario'])}</pre>"]
+    metrics = [
+        c
+        for c in frame.columns
+        if c.endswith((".acc_rms_g.max", ".gap_rms_m.max", "deflection_over_ystar"))
+    ]
+    if len(frame) and axes and metrics:
+        parts.append("<h2>Figures</h2>")
+        done = frame[frame["status"] == "done"]
+        for metric in metrics:
+            fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
+            x = axes[0]
+            if len(axes) >= 2:
+                for value, grp in done.groupby(axes[1]):
+                    grp = grp.sort_values(x)
+                    label = f"{axes[1]} = {value!s}"
+                    ax.plot(grp[x], grp[metric], marker="o", ms=3, label=label)
+                ax.legend(fontsize=7)
+            else:
+                grp = done.sort_values(x)
+                ax.plot(grp[x], grp[metric], marker="o", ms=3)
+            ax.set_xlabel(x)
+            ax.set_ylabel(metric)
+            ax.grid(True, alpha=0.3)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=110)
+            plt.close(fig)
+            parts.append(_img(buf.getvalue(), f"{metric} vs {x}"))
+    if len(frame):
+        parts.append("<h2>Results</h2>")
+        cols = [c for c in frame.columns if c not in ("key", "finished_at")]
+        parts.append(_table(frame[cols], highlight=frame["status"].eq("failed"), css="failed"))
+    return _page(f"guideway sweep: {Path(store_path).name}", "".join(parts))
+
+
+def write_report(source: str | Path, out: str | Path | None = None) -> Path:
+    """Write ``report.html`` for a results store (``*.sqlite``) or a reference folder."""
+    src = Path(source)
+    if src.is_dir():
+        text = reference_report(src)
+        target = Path(out) if out else src / "report.html"
+    elif src.is_file():
+        text = sweep_report(src)
+        target = Path(out) if out else src.with_suffix(".html")
+    else:
+        from guideway.errors import GuidewayValueError
+
+        raise GuidewayValueError(
+            "source", str(src), "must be a results store file or a reference-study folder"
+        )
+    target.write_text(text, encoding="utf-8")
+    return target

@@ -80,6 +80,17 @@ def _page(title: str, body: str) -> str:
     )
 
 
+def _read(path: Path) -> pd.DataFrame | None:
+    """A CSV file as a frame, or None if it is missing or has no rows."""
+    if not path.exists() or path.stat().st_size == 0:
+        return None
+    try:
+        frame = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        return None
+    return frame if len(frame) else None
+
+
 def reference_report(folder: str | Path) -> str:
     """HTML for a folder written by ``guideway reference``."""
     root = Path(folder)
@@ -87,9 +98,9 @@ def reference_report(folder: str | Path) -> str:
         '<p class="note">Recomputation of [NMI92] and the [PH] design example; '
         "highlighted rows lie outside one unit of the printed last digit.</p>"
     ]
-    summary = root / "summary.csv"
-    if summary.exists():
-        parts += ["<h2>Agreement with the published values</h2>", _table(pd.read_csv(summary))]
+    summary = _read(root / "summary.csv")
+    if summary is not None:
+        parts += ["<h2>Agreement with the published values</h2>", _table(summary)]
     for path in sorted(root.glob("comparison_*.csv")):
         df = pd.read_csv(path, dtype={"mass_ratio": str})
         name = path.stem.removeprefix("comparison_").replace("_", ".")
@@ -114,9 +125,9 @@ def reference_report(folder: str | Path) -> str:
             )
             parts.append(_table(df[cols], max_rows=400))
     for stem in ("table_5_3", "section_5_3", "table_1_1", "ph_cg_offset"):
-        path = root / f"{stem}.csv"
-        if path.exists():
-            parts += [f"<h2>{stem.replace('_', ' ')}</h2>", _table(pd.read_csv(path))]
+        frame = _read(root / f"{stem}.csv")
+        if frame is not None:
+            parts += [f"<h2>{stem.replace('_', ' ')}</h2>", _table(frame)]
     figures = sorted(root.glob("*.png"))
     if figures:
         parts.append("<h2>Figures</h2>")

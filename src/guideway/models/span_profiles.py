@@ -30,7 +30,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import Literal, Protocol, runtime_checkable
+from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -101,8 +101,38 @@ def _piecewise_constant_fourier(
     return out
 
 
+class _RepeatingSpans:
+    """What step and ramp profiles share: a pattern repeated every ``len(pattern)`` spans and
+    one amplitude field (named by ``_amplitude_field``)."""
+
+    __slots__ = ()
+    _amplitude_field: ClassVar[str]
+    span_length_m: float
+    pattern: tuple[float, ...]
+
+    def _validate(self) -> None:
+        object.__setattr__(
+            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
+        )
+        name = self._amplitude_field
+        object.__setattr__(self, name, _amplitude(name, getattr(self, name)))
+        object.__setattr__(self, "pattern", _pattern("pattern", self.pattern))
+
+    @property
+    def period_m(self) -> float:
+        return self.span_length_m * len(self.pattern)
+
+    @property
+    def amplitude(self) -> float:
+        return float(getattr(self, self._amplitude_field))
+
+    def scaled(self, factor: float) -> Any:
+        name = self._amplitude_field
+        return dataclasses.replace(self, **{name: getattr(self, name) * factor})  # type: ignore[type-var]
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
-class StepProfile:
+class StepProfile(_RepeatingSpans):
     """Span misalignment: span ``i`` (of a repeating pattern) at ``pattern[i] * step_height_m``.
 
     The default pattern ``(0.5, -0.5)`` gives successive spans at ``+h/2`` and ``-h/2``
@@ -154,7 +184,7 @@ class StepProfile:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
-class RampProfile:
+class RampProfile(_RepeatingSpans):
     """Pier misalignment: pier ``i`` (of a repeating pattern) at ``pattern[i] * slope * L_s``,
     straight spans between.
 

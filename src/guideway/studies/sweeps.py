@@ -52,6 +52,20 @@ DEFAULT_MAX_CASES = 100_000
 Evaluate = Callable[[dict[str, Any]], dict[str, float]]
 
 
+def _reject_unknown(table: dict[str, Any], allowed: Sequence[str], where: str) -> None:
+    """Raise for the first key of ``table`` not in ``allowed``, suggesting the closest."""
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        key = unknown[0]
+        guess = closest_match(key, list(allowed))
+        raise GuidewayValueError(
+            f"{where}.{key}",
+            table[key],
+            f"unknown key; allowed: {', '.join(allowed)}",
+            hint=f"did you mean '{where}.{guess}'?" if guess else "",
+        )
+
+
 @dataclasses.dataclass(frozen=True, slots=True)
 class Axis:
     """One sweep axis: a parameter ``path`` (dot-separated) and its values."""
@@ -73,16 +87,7 @@ class Axis:
     def from_table(cls, table: dict[str, Any], index: int) -> Axis:
         """From ``{path, values}`` or ``{path, range = [start, stop, count]}`` (linspace)."""
         where = f"sweep.axis[{index}]"
-        unknown = set(table) - {"path", "values", "range"}
-        if unknown:
-            key = sorted(unknown)[0]
-            guess = closest_match(key, ["path", "values", "range"])
-            raise GuidewayValueError(
-                f"{where}.{key}",
-                table[key],
-                "unknown key; allowed: path, values, range",
-                hint=f"did you mean '{guess}'?" if guess else "",
-            )
+        _reject_unknown(table, ("path", "values", "range"), where)
         if "path" not in table:
             raise GuidewayValueError(f"{where}.path", None, "is required")
         if ("values" in table) == ("range" in table):
@@ -161,16 +166,7 @@ class SweepSpec:
 
     @classmethod
     def from_table(cls, table: dict[str, Any]) -> SweepSpec:
-        unknown = set(table) - {"axis", "mode", "max_cases"}
-        if unknown:
-            key = sorted(unknown)[0]
-            guess = closest_match(key, ["axis", "mode", "max_cases"])
-            raise GuidewayValueError(
-                f"sweep.{key}",
-                table[key],
-                "unknown key; allowed: axis, mode, max_cases",
-                hint=f"did you mean 'sweep.{guess}'?" if guess else "",
-            )
+        _reject_unknown(table, ("axis", "mode", "max_cases"), "sweep")
         axes = table.get("axis", [])
         if not isinstance(axes, list):
             raise GuidewayValueError(

@@ -213,3 +213,23 @@ def test_precamber_offsets_the_static_deflection():
     rms = [CoupledSolver().solve(car, g, speed_m_per_s=30.0).rms.acceleration.values.max()
            for g in (flat, cambered)]  # fmt: skip
     assert rms[1] < rms[0]  # a precamber near the quasi-static deflection smooths the ride
+
+
+def test_two_suspension_vehicle_at_low_speed_one_bogie_at_a_time():
+    """MODEL_FLEX.md §4: y/y* ~ 0.5 on one span, ~0.4 on the two-span beam (the report gives
+    one digit; checked to 10 %)."""
+    from guideway.models.parameter_sets import nmi92_flex_car, nmi92_flex_design
+    from guideway.studies.flexible import span_for
+
+    car = nmi92_flex_car(nmi92_flex_design("II", 3.5), n_suspensions=2)
+    span = span_for(0.005, 9.4)
+    v = 0.2 * span.f_star_hz * 25.0
+    ratios = []
+    for n_spans, n_modes in ((1, 6), (2, 12)):
+        guideway = Guideway(
+            beam=ContinuousBeam(span=span, n_spans=n_spans, n_modes=n_modes), n_beams=1
+        )
+        run = CoupledSolver(store_history=False).solve(car, guideway, speed_m_per_s=v)
+        ratios.append(float(run.max_deflection_m.max()) / span.y_star_m(W))
+    assert ratios[0] == pytest.approx(0.5, rel=0.1)
+    assert ratios[1] == pytest.approx(0.4, rel=0.1)

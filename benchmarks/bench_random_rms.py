@@ -79,6 +79,8 @@ def main() -> None:
     solver = gw.RandomResponseSolver(band_hz=(0.1, 80.0))
 
     cars = [gw.Car.heave_model(design=d, sprung_mass=40_000.0) for d in designs]
+    solver.solve(cars[:8], speed_m_per_s=speed, roughness=roughness)  # warm-up (lazy imports)
+    quad_rms(cars[0], roughness, speed)
     t0 = time.perf_counter()
     result = solver.solve(cars, speed_m_per_s=speed, roughness=roughness)
     t_batch = time.perf_counter() - t0

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -59,15 +60,6 @@ QUANTITY_DIM = {
     "stroke": "suspension",
     "module_acceleration": "suspension",
 }
-
-
-class _SingleCar:
-    """A car seen as a one-car train, without re-validating it (batch assembly)."""
-
-    __slots__ = ("cars",)
-
-    def __init__(self, car: Car) -> None:
-        self.cars = (car,)
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -166,14 +158,14 @@ def assemble(
     if not vehicles:
         raise GuidewayValueError("vehicles", [], "needs at least one vehicle")
     if all(isinstance(v, Car) for v in vehicles):
-        # a batch of single cars: one template train, the cars stand for themselves
         cars_only = [v for v in vehicles if isinstance(v, Car)]
-        trains: list[_SingleCar] | list[Train] = [_SingleCar(c) for c in cars_only]
+        # a batch of single cars: each "train" is just its car (no wrapper objects)
+        train_cars: list[tuple[Car, ...]] = [(c,) for c in cars_only]
         template = as_train(cars_only[0])
         structures = [_car_structure(c) for c in cars_only]
     else:
         full = [as_train(v) for v in vehicles]
-        trains = full
+        train_cars = [t.cars for t in full]
         template = full[0]
         structures = [_structure(t) for t in full]
     ref = structures[0]
@@ -185,7 +177,7 @@ def assemble(
                 "every vehicle of a batch must share the structure of vehicles[0] "
                 "(cars, suspension positions, models with/without magnet module, pads)",
             )
-    batch = len(trains)
+    batch = len(train_cars)
 
     # degrees of freedom
     dof_labels: list[str] = []
@@ -221,10 +213,14 @@ def assemble(
     translation = np.zeros(n)
 
     def values(c: int, getter: str) -> FloatArray:
-        return np.array([getattr(t.cars[c], getter) for t in trains], dtype=float)
+        return np.array([getattr(tc[c], getter) for tc in train_cars], dtype=float)
+
+    suspensions: dict[tuple[int, int], list[Any]] = {}
 
     def mount_values(c: int, k: int, name: str) -> FloatArray:
-        return np.array([getattr(t.cars[c].mounts[k].suspension, name) for t in trains])
+        if (c, k) not in suspensions:
+            suspensions[(c, k)] = [tc[c].mounts[k].suspension for tc in train_cars]
+        return np.array([getattr(s, name) for s in suspensions[(c, k)]], dtype=float)
 
     j = 0  # input (suspension) counter over the train
     for c, car in enumerate(template.cars):
@@ -232,7 +228,7 @@ def assemble(
         translation[iz] = 1.0
         mass[:, iz, iz] = values(c, "sprung_mass")
         if ith is not None:
-            mass[:, ith, ith] = np.array([t.cars[c].pitch_inertia for t in trains], dtype=float)
+            mass[:, ith, ith] = np.array([tc[c].pitch_inertia for tc in train_cars], dtype=float)
         for k, mount in enumerate(car.mounts):
             body = np.zeros(n)
             body[iz] = 1.0

@@ -63,7 +63,7 @@ class SuspensionModel(enum.StrEnum):
     @property
     def has_magnet_module(self) -> bool:
         """Models II-IV carry an unsprung magnet module; Model I does not."""
-        return self is not SuspensionModel.I
+        return self._value_ != "I"  # (faster than an attribute look-up on the enum class)
 
     @classmethod
     def parse(cls, value: object, field: str = "model") -> SuspensionModel:

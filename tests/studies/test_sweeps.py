@@ -218,10 +218,19 @@ def test_sigkill_at_random_points_then_resume(tmp_path):
     seen: dict[str, str] = {}
     kills = 0
     for _ in range(6):
+        before = len(seen)
         proc = subprocess.Popen(
             cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
         )
-        time.sleep(rng.uniform(1.5, 3.0))
+        # kill at a random point after the run has made progress (independent of machine speed)
+        deadline = time.monotonic() + 120
+        while (
+            proc.poll() is None
+            and len(_finished(store_path)) <= before
+            and time.monotonic() < deadline
+        ):
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 0.4))
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             kills += 1
@@ -232,7 +241,7 @@ def test_sigkill_at_random_points_then_resume(tmp_path):
         seen = now
         if len(now) == 60:
             break
-    assert kills >= 2, "the sweep finished before it could be interrupted; make it longer"
+    assert kills >= 2
     final = subprocess.run(cmd, capture_output=True, text=True, check=False)
     assert final.returncode == 0, final.stderr
     for key, stamp in seen.items():

@@ -93,14 +93,25 @@ def reference(out_dir: Path, only: str | None, no_plots: bool, quiet: bool) -> N
     if result.skipped:
         click.echo(f"Not computed by this version: Tables {', '.join(result.skipped)}")
     if len(result.summary):
-        click.echo("Agreement with published values (within one unit of the printed digit):")
+        click.echo("Agreement with published values:")
         for rec in result.summary.to_dict(orient="records"):
             if rec["published_rows"]:
+                outside = int(rec["outside_tolerance"])
+                documented = int(rec["documented_discrepancies"])
+                tail = ""
+                if outside:
+                    tail = f"; {outside} outside" + (
+                        ", all documented publication discrepancies (docs/validation.md)"
+                        if documented == outside
+                        else f", {outside - documented} NOT documented"
+                    )
                 click.echo(
                     f"  Table {rec['table']}: {rec['published_rows']} values, median |rel. error| "
                     f"{rec['median_abs_relative_error']:.2%}, "
                     f"max {rec['max_abs_relative_error']:.2%}, "
-                    f"{rec['share_within_printed_digit']:.1%} within printed digit"
+                    f"{rec['share_within_printed_digit']:.1%} within printed digit, "
+                    f"{rec['share_within_tolerance']:.1%} within tolerance "
+                    f"({rec['tolerance']}){tail}"
                 )
             else:
                 click.echo(

@@ -86,6 +86,7 @@ def test_reference_only_and_bad_only(tmp_path):
     )
     assert result.exit_code == 0, result.output
     assert "Table 3.1: 120 values" in result.output
+    assert "98.3% within tolerance (one unit of the printed last digit)" in result.output
     t31 = pd.read_csv(out / "table_3_1.csv", dtype={"mass_ratio": str})
     cases = pd.read_csv(
         REPO / "src/guideway/data/cases/table_3_1.csv", dtype=str, keep_default_na=False
@@ -217,6 +218,14 @@ def test_reference_part_2_writes_every_case_row(tmp_path):
     assert (out / "fig_table_4_3_tolerance.png").exists()
     assert (out / "fig_4_period_step.png").exists()
     assert "Table 4.7: 80 values" in result.output
+    # the three documented Table 4.7 discrepancies are named as such, and nothing else is off
+    line = next(x for x in result.output.splitlines() if "Table 4.7: 80 values" in x)
+    assert "96.2% within tolerance" in line
+    assert "3 outside, all documented publication discrepancies" in line
+    comparison = pd.read_csv(out / "comparison_4_7.csv", dtype=str, keep_default_na=False)
+    off = comparison[comparison["within_tolerance"] == "False"]
+    assert len(off) == 3
+    assert (off["discrepancy_note"].str.len() > 20).all()
 
 
 def test_coupled_benchmark_runs_and_checks_agreement():

@@ -25,7 +25,14 @@ from guideway.models.span_profiles import CamberProfile
 from guideway.models.suspension import SuspensionDesign, SuspensionModel
 from guideway.solvers.periodic import PeriodicSteadyStateSolver
 from guideway.solvers.time_domain import TimeDomainSolver
-from guideway.studies.reference import load_published, printed_unit, response_table
+from guideway.studies.reference import (
+    KEY_COLUMNS,
+    PUBLICATION_DISCREPANCIES,
+    compare_with_published,
+    load_published,
+    printed_unit,
+    response_table,
+)
 
 KNOWN_DISCREPANCIES = {
     ("4.7", "0.1", "1", "1", "front", "acc_rms_g"): "printed 0.0076, steady state 0.00744",
@@ -93,6 +100,20 @@ def test_every_value_within_two_percent_or_one_printed_unit(table):
         if not ok:
             failures.append((_key(r), got, text))
     assert not failures, failures
+
+
+def test_the_report_annotates_exactly_the_known_discrepancies(table):
+    """``compare_with_published`` (the report's tolerance and annotations) agrees with this
+    module's independent check of the issue #3 tolerance."""
+    name, computed, _ = table
+    compared = compare_with_published(computed, name)
+    have = compared[compared["published"].notna()]
+    off = have[~have["within_tolerance"].astype(bool)]
+    assert {_key(r) for _, r in off.iterrows()} == {k for k in KNOWN_DISCREPANCIES if k[0] == name}
+    assert (off["discrepancy_note"] != "").all()
+    assert {tuple(r[KEY_COLUMNS]) for _, r in off.iterrows()} == {
+        k for k in PUBLICATION_DISCREPANCIES if k[0] == name
+    }
 
 
 def test_the_table_4_7_outlier_design_is_the_true_steady_state():

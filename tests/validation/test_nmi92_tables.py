@@ -23,6 +23,8 @@ from scipy.integrate import quad
 from guideway.models.parameter_sets import NMI92_TABLE_3_3_MODEL_IV, NMI92_TWO_SUSPENSION
 from guideway.models.suspension import SuspensionModel
 from guideway.studies.reference import (
+    KEY_COLUMNS,
+    PUBLICATION_DISCREPANCIES,
     compare_with_published,
     geometry_for,
     load_published,
@@ -92,6 +94,20 @@ def test_every_published_value_is_reproduced_to_its_printed_digit(compared: pd.D
         if not ok:
             failures.append((_key(row), row["value"], text))
     assert not failures, failures
+
+
+def test_the_report_annotates_exactly_the_known_discrepancies(compared: pd.DataFrame):
+    """The package's ``within_tolerance`` flags, and its ``PUBLICATION_DISCREPANCIES``
+    annotations, cover exactly the rows this module found outside the printed digit."""
+    table = str(compared["table"].iloc[0])
+    off = compared[~compared["within_tolerance"].astype(bool)]
+    expected = {k for k in KNOWN_DISCREPANCIES if k[0] == table}
+    assert {_key(r) for _, r in off.iterrows()} == expected
+    assert (off["discrepancy_note"] != "").all()
+    assert (compared.loc[~compared.index.isin(off.index), "discrepancy_note"] == "").all()
+    assert {k for k in PUBLICATION_DISCREPANCIES if k[0] == table} == {
+        tuple(r[KEY_COLUMNS]) for _, r in off.iterrows()
+    }
 
 
 def test_printed_units_are_read_from_the_printed_strings():

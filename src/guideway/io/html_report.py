@@ -96,7 +96,9 @@ def reference_report(folder: str | Path) -> str:
     root = Path(folder)
     parts = [
         '<p class="note">Recomputation of [NMI92] and the [PH] design example; '
-        "highlighted rows lie outside one unit of the printed last digit.</p>"
+        "highlighted rows lie outside the table's tolerance (see the summary); "
+        "<code>discrepancy_note</code> gives the evidence for documented publication "
+        "discrepancies (docs/validation.md).</p>"
     ]
     summary = _read(root / "summary.csv")
     if summary is not None:
@@ -107,18 +109,26 @@ def reference_report(folder: str | Path) -> str:
         published = df[df["published"].notna()] if "published" in df else df.iloc[0:0]
         parts.append(f"<h2>Table {html.escape(name)}</h2>")
         if len(published):
-            off = ~published["within_printed_digit"].astype(str).str.lower().eq("true")
+            flag = "within_tolerance" if "within_tolerance" in published else "within_printed_digit"
+            off = ~published[flag].astype(str).str.lower().eq("true")
             cols = [c for c in published.columns if c not in ("table", "input", "note")]
             parts.append(
                 f'<p class="note">{len(df)} rows computed; {len(published)} published, '
-                f"{int(off.sum())} outside the printed digit.</p>"
+                f"{int(off.sum())} outside the tolerance.</p>"
             )
             parts.append(_table(published[cols], highlight=off))
         else:
             cols = [
                 c
                 for c in df.columns
-                if c not in ("published", "relative_error", "within_printed_digit")
+                if c
+                not in (
+                    "published",
+                    "relative_error",
+                    "within_printed_digit",
+                    "within_tolerance",
+                    "discrepancy_note",
+                )
             ]
             parts.append(
                 f'<p class="note">{len(df)} rows computed (no published values shipped).</p>'

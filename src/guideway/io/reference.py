@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from guideway.studies.reference import ReferenceStudyResult
+from guideway.studies.reference import ReferenceStudyResult, tolerance_rule
 
 __all__ = ["write_reference_study"]
 
@@ -20,6 +20,8 @@ _RESULT_COLUMNS = (
     "published",
     "relative_error",
     "within_printed_digit",
+    "within_tolerance",
+    "discrepancy_note",
 )
 
 
@@ -138,24 +140,31 @@ def _report_markdown(result: ReferenceStudyResult, figures: list[str]) -> str:
         "",
         "## Agreement with the published values",
         "",
-        "A value agrees when it is within one unit of the printed last digit.",
+        "Each table's tolerance is in the summary: the random-roughness tables to one unit of",
+        "the printed last digit, the span-periodic tables to 2 % (gaps to one printed unit).",
+        "Rows outside it that are documented publication discrepancies carry their evidence",
+        "(docs/validation.md).",
         "",
         _md_table(result.summary) if len(result.summary) else "(no published values in this run)",
         "",
     ]
     for name, df in result.tables.items():
         have = df[df["published"].notna()]
-        off = have[~have["within_printed_digit"].astype(bool)]
+        off = have[~have["within_tolerance"].astype(bool)]
+        digit = int((~have["within_printed_digit"].astype(bool)).sum())
         lines += [
             f"## Table {name}",
             "",
-            f"{len(df)} rows computed, {len(have)} with a published value.",
+            f"{len(df)} rows computed, {len(have)} with a published value"
+            + (f" ({tolerance_rule(name)}): {len(have) - len(off)} within it" if len(have) else "")
+            + (f", {digit} outside the printed digit." if len(have) else "."),
         ]
         if len(off):
             wanted = ("model", "n_suspensions", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz",
-                      "position", "quantity", "value", "published", "relative_error")  # fmt: skip
+                      "position", "quantity", "value", "published", "relative_error",
+                      "discrepancy_note")  # fmt: skip
             cols = [c for c in wanted if c in off]
-            lines += ["", "Rows outside the printed digit:", "", _md_table(off[cols])]
+            lines += ["", "Rows outside the tolerance:", "", _md_table(off[cols])]
         quirk = df["value_consistent"].notna()
         if quirk.any():
             ratio = float(np.mean(df.loc[quirk, "value_consistent"] / df.loc[quirk, "value"]))

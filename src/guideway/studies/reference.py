@@ -49,7 +49,9 @@ from guideway.studies.tolerance import tolerable_amplitude
 __all__ = [
     "KEY_COLUMNS",
     "PERIODIC_TABLES",
+    "PUBLICATION_DISCREPANCIES",
     "RANDOM_TABLES",
+    "TOLERANCE_RULES",
     "TOLERANCE_TABLES",
     "ReferenceStudyResult",
     "compare_with_published",
@@ -60,7 +62,9 @@ __all__ = [
     "response_table",
     "run_reference_study",
     "table_1_1",
+    "tolerance_rule",
     "tolerance_table",
+    "within_tolerance",
 ]
 
 KEY_COLUMNS = [
@@ -353,19 +357,77 @@ def printed_unit(value: str) -> float:
     return 10.0**-decimals
 
 
+#: Acceptance tolerance of the published values, per table (reference/README.md, issues #2
+#: and #3): the random-roughness tables to one unit of the printed last digit; the
+#: span-periodic tables to 2 % (or one printed unit where the printed digits alone exceed 2 %),
+#: their gaps, printed with one or two significant digits, to one printed unit.
+TOLERANCE_RULES = {
+    "random": "one unit of the printed last digit",
+    "periodic": "2 % or one printed unit; gaps one printed unit",
+}
+
+_LIGHT_DESIGN = (
+    "Model II zeta_s 0.1, f_s = f_u = 1 Hz: the lightest-damped design of the study "
+    "(a mode at 0.73 Hz with damping ratio 0.036)"
+)
+#: Printed values the model does not reproduce, with the evidence (docs/validation.md).
+#: Keys are the KEY_COLUMNS strings of the case files. Annotations only: they change no
+#: computed value, and a test checks that exactly these rows fall outside the tolerance.
+PUBLICATION_DISCREPANCIES: dict[tuple[str, ...], str] = {
+    ("3.1", "II", "1", "0.25", "0.1", "0", "0", "1", "1", "random", "center", "acc_rms_g"): (
+        f"{_LIGHT_DESIGN}; printed 0.0358 is 2.5 % below the integral, which independent "
+        "adaptive quadrature of the printed transfer functions confirms to 1e-7"
+    ),
+    ("3.1", "II", "1", "0.25", "0.1", "0", "0", "1", "1", "random", "center", "gap_rms_m"): (
+        f"{_LIGHT_DESIGN}; printed 0.0077 is 3 % below the integral (quadrature confirms it)"
+    ),
+    ("3.3", "I", "2", "", "0", "", "0.5", "1", "", "random", "rear", "gap_rms_m"): (
+        "printed 0.0045 repeats the front value; every neighbouring row has rear > front "
+        "(a transcription slip in the publication)"
+    ),
+    **{
+        ("4.7", "II", "2", "0.25", "0.1", "0", "0", "1", "1", "camber", pos, "acc_rms_g"): (
+            f"{_LIGHT_DESIGN}; printed {printed} vs the exact steady state (confirmed by a "
+            "150 s time integration): higher values, as an unsettled start-up transient "
+            "(time constant 6 s) would leave"
+        )
+        for pos, printed in (("front", "0.0076"), ("center", "0.0034"), ("rear", "0.0070"))
+    },
+}
+
+
+def tolerance_rule(table: str) -> str:
+    """The acceptance tolerance of ``table``'s published values (``TOLERANCE_RULES``)."""
+    return TOLERANCE_RULES["random" if table in RANDOM_TABLES else "periodic"]
+
+
+def within_tolerance(table: str, quantity: str, value: float, printed: str) -> bool:
+    """Whether a computed ``value`` reproduces the ``printed`` string under ``table``'s rule."""
+    p, unit = float(printed), printed_unit(printed)
+    within_digit = abs(value - p) <= unit * (1 + 1e-9)
+    if table in RANDOM_TABLES or quantity != "acc_rms_g":
+        return within_digit
+    return within_digit or (p != 0.0 and abs(value / p - 1.0) <= 0.02)
+
+
 def compare_with_published(computed: pd.DataFrame, table: str) -> pd.DataFrame:
-    """Add ``published``, ``relative_error`` and ``within_printed_digit`` to ``computed``."""
+    """Add ``published``, ``relative_error``, ``within_printed_digit``, ``within_tolerance``
+    (:func:`within_tolerance`) and ``discrepancy_note`` (``PUBLICATION_DISCREPANCIES``) to
+    ``computed``."""
     published = load_published(table)
     out = computed.copy()
     out["published"] = np.nan
     out["relative_error"] = np.nan
     out["within_printed_digit"] = pd.array([pd.NA] * len(out), dtype="boolean")
+    out["within_tolerance"] = pd.array([pd.NA] * len(out), dtype="boolean")
+    out["discrepancy_note"] = ""
     if published is None:
         return out
     keys = [c for c in published.columns if c not in ("value", "note")]
     lookup = {tuple(r[keys]): r["value"] for _, r in published.iterrows()}
     for i, row in out.iterrows():
-        printed = lookup.get(tuple(row[keys]))
+        key = tuple(row[keys])
+        printed = lookup.get(key)
         if printed is None:
             continue
         p = float(printed)
@@ -374,30 +436,43 @@ def compare_with_published(computed: pd.DataFrame, table: str) -> pd.DataFrame:
         out.loc[i, "within_printed_digit"] = abs(row["value"] - p) <= printed_unit(printed) * (
             1 + 1e-9
         )
+        out.loc[i, "within_tolerance"] = within_tolerance(
+            table, str(row["quantity"]), float(row["value"]), printed
+        )
+        out.loc[i, "discrepancy_note"] = PUBLICATION_DISCREPANCIES.get(key, "")
     return out
 
 
 def agreement_summary(tables: dict[str, pd.DataFrame]) -> pd.DataFrame:
     """Per table: rows, rows with a published value, median/max |relative error|, share
-    within one unit of the printed digit."""
+    within one unit of the printed digit, the tolerance rule and the share within it, and
+    how many rows outside it are documented publication discrepancies."""
     rows = []
     for name, df in tables.items():
         if "published" not in df:
             continue
         have = df[df["published"].notna()]
         err = have["relative_error"].abs()
+        n = len(have)
+        outside = have[~have["within_tolerance"].astype(bool)] if n else have
         rows.append(
             {
                 "table": name,
                 "rows": len(df),
-                "published_rows": len(have),
-                "median_abs_relative_error": float(err.median()) if len(have) else np.nan,
-                "max_abs_relative_error": float(err.max()) if len(have) else np.nan,
+                "published_rows": n,
+                "median_abs_relative_error": float(err.median()) if n else np.nan,
+                "max_abs_relative_error": float(err.max()) if n else np.nan,
                 "share_within_printed_digit": float(
                     have["within_printed_digit"].astype(bool).mean()
                 )
-                if len(have)
+                if n
                 else np.nan,
+                "tolerance": tolerance_rule(name) if n else "",
+                "share_within_tolerance": float(have["within_tolerance"].astype(bool).mean())
+                if n
+                else np.nan,
+                "outside_tolerance": len(outside),
+                "documented_discrepancies": int((outside["discrepancy_note"] != "").sum()),
             }
         )
     return pd.DataFrame(rows)

@@ -67,25 +67,61 @@ def main() -> None:
     help="Comma-separated tables, e.g. '3.1,3.3' (Table 1.1 and ph_cg_offset are always written).",
 )
 @click.option("--no-plots", is_flag=True, help="Skip the PNG figures.")
+@click.option(
+    "--resume",
+    is_flag=True,
+    help="Reuse the results an interrupted run already wrote to --out (same guideway "
+    "version) and compute only the rest.",
+)
 @click.option("--quiet", "-q", is_flag=True, help="No progress output.")
 @_clean_errors
-def reference(out_dir: Path, only: str | None, no_plots: bool, quiet: bool) -> None:
-    """Recompute the built-in reference study ([NMI92] Tables 1.1, 3.1-3.4; [PH] modes).
+def reference(out_dir: Path, only: str | None, no_plots: bool, resume: bool, quiet: bool) -> None:
+    """Recompute the built-in reference study: [NMI92] Tables 1.1, 3.1-3.4, 4.1-4.9,
+    Figs. 5.1/5.2, Section 5.3 and Table 5.3, and the [PH] c.g.-offset modes.
 
-    Needs no input files. Writes table_*.csv (OUTPUTS.md), comparison_*.csv (computed vs
-    published with relative errors), summary.csv, figures and report.md.
+    Needs no input files. Writes table_*.csv and the other files of OUTPUTS.md,
+    comparison_*.csv (computed vs published, relative errors, tolerance), summary.csv,
+    figures, report.md and the self-contained report.html. Each result is written as soon
+    as it is finished; after an interruption (Ctrl-C) rerun with --resume to compute only
+    what is missing.
     """
-    from guideway.io.reference import write_reference_study
-    from guideway.studies.reference import run_reference_study
+    from guideway.io.reference import ReferenceCheckpoint, write_reference_study
+    from guideway.models.parameter_sets import NMI92_STANDARD_GRAVITY
+    from guideway.studies.reference import parse_only, run_reference_study
 
     start = time.perf_counter()
+    parse_only(only)  # reject a bad list before touching the folder
 
     def progress(label: str, done: int, total: int) -> None:
         if not quiet:
             click.echo(f"  {label}: {done}/{total} designs", err=True)
 
-    result = run_reference_study(only=only, progress=progress)
+    checkpoint = ReferenceCheckpoint(
+        out_dir, version=__version__, standard_gravity=NMI92_STANDARD_GRAVITY
+    )
+    finished = checkpoint.load() if resume else {}
+    if resume:
+        click.echo(
+            f"Resuming: reusing {len(finished)} finished result(s) from {out_dir}"
+            + (f" ({', '.join(finished)})" if finished else ""),
+            err=True,
+        )
+    if not finished:
+        checkpoint.start()
+    try:
+        result = run_reference_study(
+            only=only, progress=progress, finished=finished, on_result=checkpoint.save
+        )
+    except KeyboardInterrupt:
+        done = ", ".join(checkpoint.finished) or "none"
+        click.echo(
+            f"interrupted: finished results are saved in {out_dir} ({done}); no report was "
+            f"written. Run the same command with --resume to compute only the rest.",
+            err=True,
+        )
+        sys.exit(130)
     report = write_reference_study(result, out_dir, plots=not no_plots)
+    checkpoint.mark_complete()
     click.echo(
         f"Reference study written to {out_dir.resolve()} ({time.perf_counter() - start:.1f} s)"
     )

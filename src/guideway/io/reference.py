@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +13,7 @@ import pandas as pd
 
 from guideway.studies.reference import ReferenceStudyResult, tolerance_rule
 
-__all__ = ["write_reference_study"]
+__all__ = ["ReferenceCheckpoint", "write_reference_study"]
 
 
 _RESULT_COLUMNS = (
@@ -35,6 +37,120 @@ def _table_file(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+_FLOAT_COLUMNS = ("value", "value_consistent", "published", "relative_error")
+_BOOL_COLUMNS = ("within_printed_digit", "within_tolerance")
+
+
+def _stem(key: str) -> str:
+    """``"3.1"`` -> ``table_3_1``; flexible results (``fig_5_1``, ...) keep their key."""
+    return f"table_{key.replace('.', '_')}" if key[:1].isdigit() else key
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """Write ``frame`` to ``path`` atomically (a reader never sees half a file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    frame.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def _write_result(out: Path, key: str, frame: pd.DataFrame) -> None:
+    """The file(s) of one result: ``table_X_Y.csv`` (OUTPUTS.md) and ``comparison_X_Y.csv``
+    for a table, ``<key>.csv`` for a flexible-guideway result."""
+    stem = _stem(key)
+    if stem.startswith("table_") and "value" in frame and "published" in frame:
+        _write_csv(_table_file(frame), out / f"{stem}.csv")
+        _write_csv(frame, out / f"comparison_{stem.removeprefix('table_')}.csv")
+    else:
+        _write_csv(frame, out / f"{stem}.csv")
+
+
+def _read_comparison(path: Path) -> pd.DataFrame:
+    """A ``comparison_X_Y.csv`` back as the frame ``run_reference_study`` returned."""
+    df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    for col in _FLOAT_COLUMNS:
+        if col in df:
+            df[col] = pd.to_numeric(df[col].replace("", np.nan))
+    for col in _BOOL_COLUMNS:
+        if col in df:
+            df[col] = df[col].map({"True": True, "False": False, "": pd.NA}).astype("boolean")
+    return df
+
+
+class ReferenceCheckpoint:
+    """Results of a reference-study run saved as they finish, so an interrupted run loses
+    nothing finished and ``guideway reference --resume`` computes only what is missing.
+
+    ``progress.json`` in the output folder lists the finished results with the toolkit
+    ``version`` and ``g`` they were computed with; results of another version or ``g`` are
+    never reused.
+    """
+
+    def __init__(self, out_dir: str | Path, *, version: str, standard_gravity: float) -> None:
+        self.out = Path(out_dir)
+        self.version = version
+        self.standard_gravity = standard_gravity
+        self.finished: list[str] = []
+
+    @property
+    def path(self) -> Path:
+        return self.out / "progress.json"
+
+    def _manifest(self, *, complete: bool) -> dict[str, Any]:
+        return {
+            "guideway_version": self.version,
+            "standard_gravity": self.standard_gravity,
+            "finished": self.finished,
+            "complete": complete,
+        }
+
+    def _write_manifest(self, *, complete: bool) -> None:
+        tmp = self.path.with_name("progress.json.tmp")
+        tmp.write_text(json.dumps(self._manifest(complete=complete), indent=2), encoding="utf-8")
+        os.replace(tmp, self.path)
+
+    def start(self) -> None:
+        """Begin a fresh run: forget earlier progress (files are overwritten as they finish)."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.finished = []
+        self._write_manifest(complete=False)
+
+    def save(self, key: str, frame: pd.DataFrame) -> None:
+        """Write one finished result and record it."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        _write_result(self.out, key, frame)
+        if key not in self.finished:
+            self.finished.append(key)
+        self._write_manifest(complete=False)
+
+    def mark_complete(self) -> None:
+        self._write_manifest(complete=True)
+
+    def load(self) -> dict[str, pd.DataFrame]:
+        """The results an earlier run of this version and ``g`` finished (empty if none)."""
+        if not self.path.is_file():
+            return {}
+        try:
+            manifest = json.loads(self.path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError):
+            return {}
+        if (
+            manifest.get("guideway_version") != self.version
+            or manifest.get("standard_gravity") != self.standard_gravity
+        ):
+            return {}
+        frames: dict[str, pd.DataFrame] = {}
+        for key in manifest.get("finished", []):
+            stem = _stem(key)
+            if stem.startswith("table_"):
+                path = self.out / f"comparison_{stem.removeprefix('table_')}.csv"
+                if path.is_file():
+                    frames[key] = _read_comparison(path)
+            elif (self.out / f"{stem}.csv").is_file():
+                frames[key] = pd.read_csv(self.out / f"{stem}.csv")
+        self.finished = list(frames)
+        return frames
+
+
 def write_reference_study(
     result: ReferenceStudyResult, out_dir: str | Path, *, plots: bool = True
 ) -> Path:
@@ -44,11 +160,8 @@ def write_reference_study(
     out.mkdir(parents=True, exist_ok=True)
     result.table_1_1.to_csv(out / "table_1_1.csv", index=False)
     result.ph_cg_offset.to_csv(out / "ph_cg_offset.csv", index=False)
-    for name, df in result.tables.items():
-        _table_file(df).to_csv(out / f"table_{name.replace('.', '_')}.csv", index=False)
-        df.to_csv(out / f"comparison_{name.replace('.', '_')}.csv", index=False)
-    for stem, frame in result.flexible.items():
-        frame.to_csv(out / f"{stem}.csv", index=False)
+    for key, frame in [*result.tables.items(), *result.flexible.items()]:
+        _write_result(out, key, frame)
     result.summary.to_csv(out / "summary.csv", index=False)
     result.tradeoff.to_csv(out / "fig_3_1_tradeoff.csv", index=False)
     result.spectra.to_csv(out / "fig_3_2_third_octave.csv", index=False)

@@ -16,8 +16,9 @@ physically consistent value (``value_consistent``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from importlib import resources
 
 import numpy as np
@@ -507,34 +508,57 @@ def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
     return tuple(items)
 
 
+def _compared_table(
+    table: str, standard_gravity: float, progress: ProgressCallback | None
+) -> pd.DataFrame:
+    """One rigid-guideway table (3.x, 4.x) computed and set beside the published values."""
+    compute = tolerance_table if table in TOLERANCE_TABLES else response_table
+    return compare_with_published(
+        compute(table, standard_gravity=standard_gravity, progress=progress), table
+    )
+
+
 def run_reference_study(
     *,
     only: str | Sequence[str] | None = None,
     standard_gravity: float = NMI92_STANDARD_GRAVITY,
     progress: ProgressCallback | None = None,
+    finished: Mapping[str, pd.DataFrame] | None = None,
+    on_result: Callable[[str, pd.DataFrame], None] | None = None,
 ) -> ReferenceStudyResult:
     """Recompute the study. ``only`` restricts the tables (Table 1.1 and the [PH] c.g. file
-    are always computed: they are cheap)."""
+    are always computed: they are cheap).
+
+    Results are keyed ``"3.1"``, ..., ``"4.9"`` (tables) and ``"fig_5_1"``, ``"fig_5_2"``,
+    ``"section_5_3"``, ``"table_5_3"`` (flexible guideway). ``on_result(key, frame)`` is
+    called as each one finishes, so a caller can save it at once (an interrupted run then
+    loses nothing finished); ``finished`` holds results of an earlier run to reuse instead
+    of recomputing (the caller vouches that they come from the same toolkit version).
+    """
     wanted = parse_only(only)
+    reuse = dict(finished or {})
+
+    def obtain(key: str, compute: Callable[[], pd.DataFrame]) -> pd.DataFrame:
+        if key in reuse:
+            return reuse[key]
+        frame = compute()
+        if on_result is not None:
+            on_result(key, frame)
+        return frame
+
     tables: dict[str, pd.DataFrame] = {}
     flexible: dict[str, pd.DataFrame] = {}
     skipped = []
     for t in wanted:
         if t == "5.1":
-            flexible["fig_5_1"] = pressure_figure("single")
+            flexible["fig_5_1"] = obtain("fig_5_1", lambda: pressure_figure("single"))
         elif t == "5.2":
-            flexible["fig_5_2"] = pressure_figure("double")
+            flexible["fig_5_2"] = obtain("fig_5_2", lambda: pressure_figure("double"))
         elif t == "5.3":
-            flexible["section_5_3"] = section_5_3(progress=progress)
-            flexible["table_5_3"] = table_5_3(progress=progress)
-        if t in RANDOM_TABLES or t in PERIODIC_TABLES:
-            tables[t] = compare_with_published(
-                response_table(t, standard_gravity=standard_gravity, progress=progress), t
-            )
-        elif t in TOLERANCE_TABLES:
-            tables[t] = compare_with_published(
-                tolerance_table(t, standard_gravity=standard_gravity, progress=progress), t
-            )
+            flexible["section_5_3"] = obtain("section_5_3", lambda: section_5_3(progress=progress))
+            flexible["table_5_3"] = obtain("table_5_3", lambda: table_5_3(progress=progress))
+        if t in RANDOM_TABLES or t in PERIODIC_TABLES or t in TOLERANCE_TABLES:
+            tables[t] = obtain(t, functools.partial(_compared_table, t, standard_gravity, progress))
         elif t in PLANNED:
             skipped.append(t)
     return ReferenceStudyResult(

@@ -59,3 +59,13 @@ def test_models_do_not_import_numerics_beyond_numpy():
         text = path.read_text(encoding="utf-8")
         assert "import xarray" not in text, path.name
         assert "matplotlib" not in text, path.name
+
+
+def test_every_top_level_name_is_in_the_nomenclature():
+    import guideway
+
+    doc = (SRC.parents[1] / "docs" / "nomenclature.md").read_text(encoding="utf-8")
+    missing = [name for name in guideway.__all__ if f"`{name}" not in doc]
+    assert not missing, f"document these public names in docs/nomenclature.md: {missing}"
+    for name in guideway.__all__:
+        assert hasattr(guideway, name), name

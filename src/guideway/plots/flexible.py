@@ -31,18 +31,35 @@ def plot_pressure_figure(frame: pd.DataFrame, *, title: str = "") -> tuple[Figur
 
 
 def plot_section_5_3(frame: pd.DataFrame) -> tuple[Figure, Any]:
-    """RMS acceleration front / centre / rear vs y* for every study case [NMI92 §5.3]."""
+    """RMS acceleration front / centre / rear vs y* for every study case [NMI92 §5.3].
+
+    Colour: the suspension (model and ``f_u``); line: single span (solid) or two-span beam
+    (dashed); marker: one car (circle) or a three-car train (square). The dashed grey line
+    is the 0.04 g ride limit.
+    """
+    suspensions = list(dict.fromkeys(zip(frame["model"], frame["f_u_hz"], strict=True)))
+    colours = {key: f"C{i}" for i, key in enumerate(suspensions)}
+    styles = {"single": "-", "double": "--"}
     groups = list(frame.groupby(["model", "f_u_hz", "span_type", "train_cars"], sort=False))
-    fig, axes = plt.subplots(1, 3, figsize=(13.0, 4.2), sharey=True, layout="constrained")
+    fig, axes = plt.subplots(1, 3, figsize=(13.0, 4.6), sharey=True, layout="constrained")
     columns = ("acc_rms_g_front", "acc_rms_g_center", "acc_rms_g_rear")
     for ax, column, label in zip(axes, columns, ("front", "centre", "rear"), strict=True):
         for (model, f_u, span, cars), grp in groups:
-            ax.plot(grp["y_star_cm"], grp[column], marker="o", ms=3,
-                    label=f"{model} f_u={f_u:g}, {span}, {cars} car(s)")  # fmt: skip
+            ax.plot(
+                grp["y_star_cm"],
+                grp[column],
+                color=colours[(model, f_u)],
+                ls=styles.get(str(span), ":"),
+                marker="o" if str(cars) == "1" else "s",
+                ms=4,
+                lw=1.2,
+                label=f"Model {model}, f_u {f_u:g} Hz, {span} span, {cars} car(s)",
+            )
         ax.axhline(0.04, color="0.4", ls="--", lw=0.8)
         ax.set_xlabel("y* [cm]")
         ax.set_title(f"RMS acceleration, {label}")
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("RMS acceleration [g]")
-    axes[-1].legend(fontsize=6)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=7, frameon=False)
     return fig, axes

@@ -20,18 +20,49 @@ from matplotlib.figure import Figure
 __all__ = ["plot_third_octave", "plot_tradeoff"]
 
 
+_SWEEP_STYLES = {"zeta_s": "-", "zeta_a": "--", "zeta_u": ":"}
+
+
+def _swept_damping(grp: pd.DataFrame) -> str | None:
+    """The damping-ratio column that varies along a curve (None if none does)."""
+    for col in _SWEEP_STYLES:
+        if col in grp and grp[col].nunique(dropna=True) > 1:
+            return col
+    return None
+
+
 def plot_tradeoff(tradeoff: pd.DataFrame, *, title: str | None = None) -> tuple[Figure, Any]:
-    """Curves of ``acc_rms_g`` against ``gap_rms_m`` [cm], one per ``family``."""
-    fig, ax = plt.subplots(figsize=(7.0, 5.0), layout="constrained")
+    """Curves of ``acc_rms_g`` against ``gap_rms_m`` [cm], one per ``family`` [NMI92 Fig. 3.1].
+
+    Colour: the suspension (model, ``f_s``, ``f_u``); line: which damping ratio is swept
+    along the curve (``zeta_s`` solid, ``zeta_a`` dashed, ``zeta_u`` dotted); the open
+    marker is the curve's lightest damping.
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 5.2), layout="constrained")
+    keys = [c for c in ("model", "f_s_hz", "f_u_hz") if c in tradeoff]
+    colours: dict[tuple[Any, ...], str] = {}
     for fam, grp in tradeoff.groupby("family", sort=False):
-        ax.plot(grp["gap_rms_m"] * 100.0, grp["acc_rms_g"], marker="o", ms=3, label=str(fam))
+        key = tuple(str(grp[c].iloc[0]) for c in keys)
+        colour = colours.setdefault(key, f"C{len(colours) % 10}")
+        swept = _swept_damping(grp)
+        ordered = grp.sort_values(swept) if swept else grp
+        x, y = ordered["gap_rms_m"] * 100.0, ordered["acc_rms_g"]
+        ax.plot(x, y, color=colour, ls=_SWEEP_STYLES.get(swept or "", "-"), marker="o", ms=2.5,
+                lw=1.3, label=str(fam))  # fmt: skip
+        ax.plot(x.iloc[:1], y.iloc[:1], ls="none", marker="o", ms=6, mfc="white", color=colour)
     ax.set_xlabel("RMS gap variation [cm]")
     ax.set_ylabel("RMS car-body acceleration [g]")
     ax.axhline(0.04, color="0.4", ls="--", lw=0.8)
     ax.text(ax.get_xlim()[1], 0.04, " 0.04 g", va="center", ha="left", fontsize=8, color="0.3")
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncols=2)
+    ax.legend(
+        fontsize=7,
+        ncols=2,
+        title="damping ratio swept along each curve (open marker: lightest); "
+        "solid zeta_s, dashed zeta_a",
+        title_fontsize=7,
+    )
     ax.set_title(title or "Ride / gap trade-off, 1-D vehicle, 125 m/s, A = 6.1e-8 m")
     return fig, ax
 

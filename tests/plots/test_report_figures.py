@@ -1,0 +1,62 @@
+"""The report figures encode what their docstrings say (colour, line style, markers)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from guideway.plots.flexible import plot_section_5_3
+from guideway.plots.ride import plot_tradeoff
+
+
+def _curve(family, model, f_s, swept, values):
+    rows = []
+    for k, z in enumerate(values):
+        zeta = {"zeta_s": 0.0, "zeta_a": 0.0, "zeta_u": 0.0, swept: z}
+        rows.append({"family": family, "model": model, "f_s_hz": f_s, "f_u_hz": None, **zeta,
+                     "acc_rms_g": 0.01 * (k + 1), "gap_rms_m": 0.001 * (k + 1)})  # fmt: skip
+    return rows
+
+
+def test_tradeoff_colour_per_suspension_style_per_swept_damping():
+    frame = pd.DataFrame(
+        _curve("I relative, f_s=1", "I", 1.0, "zeta_s", [0.3, 0.05, 0.1])
+        + _curve("I absolute, f_s=1", "I", 1.0, "zeta_a", [0.05, 0.1, 0.3])
+        + _curve("I relative, f_s=1.5", "I", 1.5, "zeta_s", [0.05, 0.1, 0.3])
+    )
+    fig, ax = plot_tradeoff(frame)
+    curves = [line for line in ax.get_lines() if line.get_label() in set(frame["family"])]
+    assert [c.get_linestyle() for c in curves] == ["-", "--", "-"]
+    assert curves[0].get_color() == curves[1].get_color() != curves[2].get_color()
+    # drawn in order of damping, so the open marker sits on the lightest-damped point
+    assert list(curves[0].get_xdata()) == [0.2, 0.3, 0.1]
+    opens = [line for line in ax.get_lines() if line.get_markerfacecolor() == "white"]
+    assert [float(o.get_xdata()[0]) for o in opens] == [0.2, 0.1, 0.1]
+    plt.close(fig)
+
+
+def test_section_5_3_figure_styles():
+    rows = []
+    for model, f_u in (("II", 3.5), ("IV", 3.5)):
+        for span in ("single", "double"):
+            for cars in (1, 3):
+                for y in (0.5, 1.0):
+                    rows.append({"model": model, "f_u_hz": f_u, "span_type": span,
+                                 "train_cars": cars, "y_star_cm": y, "acc_rms_g_front": y / 10,
+                                 "acc_rms_g_center": y / 20, "acc_rms_g_rear": y / 9})  # fmt: skip
+    fig, axes = plot_section_5_3(pd.DataFrame(rows))
+    lines = [line for line in axes[0].get_lines() if "car(s)" in str(line.get_label())]
+    assert len(lines) == 8
+    by_label = {str(line.get_label()): line for line in lines}
+    a = by_label["Model II, f_u 3.5 Hz, single span, 1 car(s)"]
+    b = by_label["Model II, f_u 3.5 Hz, double span, 3 car(s)"]
+    c = by_label["Model IV, f_u 3.5 Hz, single span, 1 car(s)"]
+    assert a.get_color() == b.get_color() != c.get_color()
+    assert (a.get_linestyle(), b.get_linestyle()) == ("-", "--")
+    assert (a.get_marker(), b.get_marker()) == ("o", "s")
+    assert len(fig.legends) == 1
+    plt.close(fig)

@@ -11,7 +11,9 @@ Prints, in one run, the time per design of
 
 checks that both agree to 1e-6 relative on the designs the baseline ran, and prints the
 speed ratio. The baseline runs on a random subset (it is slow); its per-design time is
-what is compared.
+what is compared. Both are timed with garbage collection off (as ``timeit`` does); the
+batched time is the best of ``--repeat`` runs (the baseline, 200 x 2 quad calls, is long
+enough to be steady).
 
 Run: ``python benchmarks/bench_random_rms.py [--designs 10000] [--baseline 200]``
 """
@@ -19,6 +21,7 @@ Run: ``python benchmarks/bench_random_rms.py [--designs 10000] [--baseline 200]`
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import time
 
@@ -72,6 +75,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=10_000)
     parser.add_argument("--baseline", type=int, default=200, help="designs run through quad")
+    parser.add_argument("--repeat", type=int, default=3, help="batched runs; the best is kept")
     args = parser.parse_args()
     rng = np.random.default_rng(2026)
     designs = random_designs(args.designs, rng)
@@ -81,17 +85,31 @@ def main() -> None:
     cars = [gw.Car.heave_model(design=d, sprung_mass=40_000.0) for d in designs]
     solver.solve(cars[:8], speed_m_per_s=speed, roughness=roughness)  # warm-up (lazy imports)
     quad_rms(cars[0], roughness, speed)
-    t0 = time.perf_counter()
-    result = solver.solve(cars, speed_m_per_s=speed, roughness=roughness)
-    t_batch = time.perf_counter() - t0
+    # like timeit: garbage collection off while timing, the best of --repeat runs
+    gc.collect()
+    gc.disable()
+    try:
+        times = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            result = solver.solve(cars, speed_m_per_s=speed, roughness=roughness)
+            times.append(time.perf_counter() - t0)
+    finally:
+        gc.enable()
+    t_batch = min(times)
     acc = result.rms.acceleration.isel(point=0).values
     gap = result.rms.gap.isel(suspension=0).values
     methods = set(result.method)
 
     subset = rng.choice(args.designs, size=min(args.baseline, args.designs), replace=False)
-    t0 = time.perf_counter()
-    ref = np.array([quad_rms(cars[i], roughness, speed) for i in subset])
-    t_quad = time.perf_counter() - t0
+    gc.collect()
+    gc.disable()
+    try:
+        t0 = time.perf_counter()
+        ref = np.array([quad_rms(cars[i], roughness, speed) for i in subset])
+        t_quad = time.perf_counter() - t0
+    finally:
+        gc.enable()
 
     err_acc = np.max(np.abs(acc[subset] / ref[:, 0] - 1))
     err_gap = np.max(np.abs(gap[subset] / ref[:, 1] - 1))
@@ -100,7 +118,10 @@ def main() -> None:
     print(
         f"designs: {args.designs} random Model IV one-dimensional (methods used: {sorted(methods)})"
     )
-    print(f"guideway batched  : {t_batch:8.3f} s total, {per_batch * 1e6:9.2f} us/design")
+    print(
+        f"guideway batched  : {t_batch:8.3f} s total, {per_batch * 1e6:9.2f} us/design "
+        f"(best of {args.repeat})"
+    )
     print(f"scipy quad/design : {t_quad:8.3f} s for {len(subset)}, {per_quad * 1e6:9.2f} us/design")
     print(
         f"max relative difference on the {len(subset)} shared designs: "

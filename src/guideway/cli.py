@@ -64,7 +64,9 @@ def main() -> None:
     "--only",
     default=None,
     metavar="LIST",
-    help="Comma-separated tables, e.g. '3.1,3.3' (Table 1.1 and ph_cg_offset are always written).",
+    help="Comma-separated tables and figures to compute: 3.1-3.4, 4.1-4.9, 5.1, 5.2 (Figs.), "
+    "5.3 (Section 5.3 and Table 5.3); e.g. '3.1,4.7'. Table 1.1 and ph_cg_offset are always "
+    "written.",
 )
 @click.option("--no-plots", is_flag=True, help="Skip the PNG figures.")
 @click.option(

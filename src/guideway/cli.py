@@ -128,8 +128,6 @@ def reference(out_dir: Path, only: str | None, no_plots: bool, resume: bool, qui
         f"Reference study written to {out_dir.resolve()} ({time.perf_counter() - start:.1f} s)"
     )
     click.echo(f"Report: {report.resolve()}")
-    if result.skipped:
-        click.echo(f"Not computed by this version: Tables {', '.join(result.skipped)}")
     if len(result.summary):
         click.echo("Agreement with published values:")
         for rec in result.summary.to_dict(orient="records"):

@@ -291,8 +291,6 @@ def _report_markdown(result: ReferenceStudyResult, figures: list[str]) -> str:
                 "times the printed one).",
             ]
         lines.append("")
-    if result.skipped:
-        lines += ["## Not computed in this version", "", ", ".join(result.skipped), ""]
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
     lines += [
         "",

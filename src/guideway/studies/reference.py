@@ -91,9 +91,8 @@ _TOLERANCE_UNITS = {
 }
 #: tables and files this version of the study computes
 AVAILABLE = ("1.1", "ph", *RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, "5.1", "5.2", "5.3")
-#: tables of the publication that later versions add (span-periodic inputs, flexible guideway)
+#: the flexible-guideway results: Figs. 5.1, 5.2 and Section 5.3 with Table 5.3
 FLEX_TABLES = ("5.1", "5.2", "5.3")
-PLANNED: tuple[str, ...] = ()
 
 ProgressCallback = Callable[[str, int, int], None]
 
@@ -491,7 +490,6 @@ class ReferenceStudyResult:
     tradeoff: pd.DataFrame
     spectra: pd.DataFrame
     flexible: dict[str, pd.DataFrame] = dataclasses.field(default_factory=dict)
-    skipped: tuple[str, ...] = ()
 
 
 def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
@@ -499,7 +497,7 @@ def parse_only(only: str | Sequence[str] | None) -> tuple[str, ...]:
     if only is None:
         return (*RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES, *FLEX_TABLES)
     items = [s.strip() for s in (only.split(",") if isinstance(only, str) else only) if s.strip()]
-    known = set(AVAILABLE) | set(PLANNED)
+    known = set(AVAILABLE)
     for item in items:
         if item not in known:
             raise GuidewayValueError(
@@ -548,7 +546,6 @@ def run_reference_study(
 
     tables: dict[str, pd.DataFrame] = {}
     flexible: dict[str, pd.DataFrame] = {}
-    skipped = []
     for t in wanted:
         if t == "5.1":
             flexible["fig_5_1"] = obtain("fig_5_1", lambda: pressure_figure("single"))
@@ -559,8 +556,6 @@ def run_reference_study(
             flexible["table_5_3"] = obtain("table_5_3", lambda: table_5_3(progress=progress))
         if t in RANDOM_TABLES or t in PERIODIC_TABLES or t in TOLERANCE_TABLES:
             tables[t] = obtain(t, functools.partial(_compared_table, t, standard_gravity, progress))
-        elif t in PLANNED:
-            skipped.append(t)
     return ReferenceStudyResult(
         tables=tables,
         table_1_1=table_1_1(standard_gravity=standard_gravity),
@@ -570,5 +565,4 @@ def run_reference_study(
         tradeoff=tradeoff_family(standard_gravity=standard_gravity),
         spectra=third_octave_spectra(),
         flexible=flexible,
-        skipped=tuple(skipped),
     )

@@ -62,6 +62,14 @@ def test_reference_report_renders(tmp_path):
     text = html.read_text(encoding="utf-8")
     assert "http://" not in text
     assert "https://" not in text
+    # the readable summary and the documented discrepancies of Table 3.1
+    assert "98.3%" in text
+    assert "2 (2)" in text
+    assert "<h3>Outside the tolerance</h3>" in text
+    assert "lightest-damped design" in text
+    markdown = (out / "report.md").read_text(encoding="utf-8")
+    assert "| 3.1 | 120 | 120 | 0.23% |" in markdown
+    assert "Rows outside the tolerance:" in markdown
     info = _render(html, ARTIFACTS / "reference_report.png")
     assert info["console_errors"] == []
     assert info["external"] == []

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from guideway.io.reference import agreement_overview, outside_tolerance
+
 __all__ = ["reference_report", "sweep_report", "write_report"]
 
 _CSS = """
@@ -24,6 +26,7 @@ h1 { font-size: 1.6rem; }
 h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid #ccc; }
 table { border-collapse: collapse; font-size: 0.8rem; margin: 0.5rem 0; }
 th, td { border: 1px solid #ddd; padding: 2px 6px; text-align: right; }
+td.text { text-align: left; max-width: 32rem; }
 th { background: #f3f3f3; position: sticky; top: 0; }
 tr.off td, tr.failed td { background: #ffe3e0; }
 .wrap { max-height: 480px; overflow: auto; border: 1px solid #eee; }
@@ -44,7 +47,12 @@ def _table(
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
     rows = []
     for flag, (_, row) in zip(flags[:max_rows], frame.head(max_rows).iterrows(), strict=False):
-        cells = "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in row)
+        cells = "".join(
+            f'<td class="text">{html.escape(v)}</td>'
+            if isinstance(v, str) and len(v) > 24
+            else f"<td>{html.escape(_fmt(v))}</td>"
+            for v in row
+        )
         rows.append(f'<tr class="{css}">{cells}</tr>' if flag else f"<tr>{cells}</tr>")
     more = (
         f'<p class="note">{len(frame) - max_rows} more rows in the data files.</p>'
@@ -102,20 +110,33 @@ def reference_report(folder: str | Path) -> str:
     ]
     summary = _read(root / "summary.csv")
     if summary is not None:
-        parts += ["<h2>Agreement with the published values</h2>", _table(summary)]
+        parts += [
+            "<h2>Agreement with the published values</h2>",
+            _table(agreement_overview(summary)),
+        ]
     for path in sorted(root.glob("comparison_*.csv")):
-        df = pd.read_csv(path, dtype={"mass_ratio": str})
+        df = pd.read_csv(path, dtype={"mass_ratio": str}, keep_default_na=False, na_values=[""])
         name = path.stem.removeprefix("comparison_").replace("_", ".")
         published = df[df["published"].notna()] if "published" in df else df.iloc[0:0]
         parts.append(f"<h2>Table {html.escape(name)}</h2>")
         if len(published):
             flag = "within_tolerance" if "within_tolerance" in published else "within_printed_digit"
             off = ~published[flag].astype(str).str.lower().eq("true")
-            cols = [c for c in published.columns if c not in ("table", "input", "note")]
             parts.append(
                 f'<p class="note">{len(df)} rows computed; {len(published)} published, '
-                f"{int(off.sum())} outside the tolerance.</p>"
+                f"{int(off.sum())} outside the tolerance (highlighted).</p>"
             )
+            outside = outside_tolerance(published)
+            if len(outside):
+                parts += [
+                    "<h3>Outside the tolerance</h3>",
+                    _table(outside, highlight=[True] * len(outside)),
+                ]
+            cols = [
+                c
+                for c in published.columns
+                if c not in ("table", "input", "note", "discrepancy_note")
+            ]
             parts.append(_table(published[cols], highlight=off))
         else:
             cols = [

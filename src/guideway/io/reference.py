@@ -13,7 +13,12 @@ import pandas as pd
 
 from guideway.studies.reference import ReferenceStudyResult, tolerance_rule
 
-__all__ = ["ReferenceCheckpoint", "write_reference_study"]
+__all__ = [
+    "ReferenceCheckpoint",
+    "agreement_overview",
+    "outside_tolerance",
+    "write_reference_study",
+]
 
 
 _RESULT_COLUMNS = (
@@ -35,6 +40,50 @@ def _table_file(df: pd.DataFrame) -> pd.DataFrame:
     out["value_consistent"] = df["value_consistent"]
     out["published"] = df["published"]
     return out
+
+
+def agreement_overview(summary: pd.DataFrame) -> pd.DataFrame:
+    """``summary.csv`` for people: percentages, the tolerance, and the rows outside it with
+    how many of them are documented publication discrepancies."""
+
+    def pct(x: Any, digits: int) -> str:
+        return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}%}"
+
+    rows = []
+    for rec in summary.to_dict(orient="records"):
+        has = bool(rec.get("published_rows"))
+        outside = int(rec.get("outside_tolerance") or 0) if has else 0
+        documented = int(rec.get("documented_discrepancies") or 0) if has else 0
+        rows.append(
+            {
+                "table": rec["table"],
+                "rows computed": rec["rows"],
+                "published": rec["published_rows"] if has else "-",
+                "median |rel. error|": pct(rec.get("median_abs_relative_error"), 2) if has else "-",
+                "max |rel. error|": pct(rec.get("max_abs_relative_error"), 2) if has else "-",
+                "within printed digit": pct(rec.get("share_within_printed_digit"), 1)
+                if has
+                else "-",
+                "tolerance": rec.get("tolerance") if has else "-",
+                "within tolerance": pct(rec.get("share_within_tolerance"), 1) if has else "-",
+                "outside (documented)": f"{outside} ({documented})" if has else "-",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def outside_tolerance(comparison: pd.DataFrame) -> pd.DataFrame:
+    """The published rows of a comparison frame that lie outside the table's tolerance,
+    with their key parameters, values and ``discrepancy_note``."""
+    if "published" not in comparison or "within_tolerance" not in comparison:
+        return comparison.iloc[0:0]
+    have = comparison[comparison["published"].notna()]
+    flag = have["within_tolerance"].astype(str).str.lower()
+    off = have[~flag.eq("true")]
+    wanted = ("model", "n_suspensions", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz",
+              "position", "quantity", "value", "published", "relative_error",
+              "discrepancy_note")  # fmt: skip
+    return off[[c for c in wanted if c in off]]
 
 
 _FLOAT_COLUMNS = ("value", "value_consistent", "published", "relative_error")
@@ -258,12 +307,14 @@ def _report_markdown(result: ReferenceStudyResult, figures: list[str]) -> str:
         "Rows outside it that are documented publication discrepancies carry their evidence",
         "(docs/validation.md).",
         "",
-        _md_table(result.summary) if len(result.summary) else "(no published values in this run)",
+        _md_table(agreement_overview(result.summary))
+        if len(result.summary)
+        else "(no published values in this run)",
         "",
     ]
     for name, df in result.tables.items():
         have = df[df["published"].notna()]
-        off = have[~have["within_tolerance"].astype(bool)]
+        off = outside_tolerance(df)
         digit = int((~have["within_printed_digit"].astype(bool)).sum())
         lines += [
             f"## Table {name}",
@@ -273,11 +324,7 @@ def _report_markdown(result: ReferenceStudyResult, figures: list[str]) -> str:
             + (f", {digit} outside the printed digit." if len(have) else "."),
         ]
         if len(off):
-            wanted = ("model", "n_suspensions", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz",
-                      "position", "quantity", "value", "published", "relative_error",
-                      "discrepancy_note")  # fmt: skip
-            cols = [c for c in wanted if c in off]
-            lines += ["", "Rows outside the tolerance:", "", _md_table(off[cols])]
+            lines += ["", "Rows outside the tolerance:", "", _md_table(off)]
         quirk = df["value_consistent"].notna()
         if quirk.any():
             ratio = float(np.mean(df.loc[quirk, "value_consistent"] / df.loc[quirk, "value"]))

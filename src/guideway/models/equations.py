@@ -30,8 +30,8 @@ values are unchanged. This is a compatibility behaviour, off by default.
 from __future__ import annotations
 
 import dataclasses
+import operator
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -118,6 +118,18 @@ class LinearModel:
         a[:, n:, :n] = -minv_k
         a[:, n:, n:] = -minv_c
         return a
+
+
+#: the element values of a suspension, fetched together for a whole batch
+_ELEMENT_NAMES = (
+    "secondary_stiffness",
+    "secondary_damping",
+    "absolute_damping",
+    "magnet_mass",
+    "magnetic_stiffness",
+    "magnetic_damping",
+)
+_ELEMENT_VALUES = operator.attrgetter(*_ELEMENT_NAMES)
 
 
 def _car_structure(car: Car) -> tuple[object, ...]:
@@ -215,12 +227,14 @@ def assemble(
     def values(c: int, getter: str) -> FloatArray:
         return np.array([getattr(tc[c], getter) for tc in train_cars], dtype=float)
 
-    suspensions: dict[tuple[int, int], list[Any]] = {}
+    elements: dict[tuple[int, int], FloatArray] = {}  # (car, mount) -> (6, B) values
 
     def mount_values(c: int, k: int, name: str) -> FloatArray:
-        if (c, k) not in suspensions:
-            suspensions[(c, k)] = [tc[c].mounts[k].suspension for tc in train_cars]
-        return np.array([getattr(s, name) for s in suspensions[(c, k)]], dtype=float)
+        if (c, k) not in elements:
+            elements[(c, k)] = np.array(
+                [_ELEMENT_VALUES(tc[c].mounts[k].suspension) for tc in train_cars], dtype=float
+            ).T
+        return elements[(c, k)][_ELEMENT_NAMES.index(name)]
 
     j = 0  # input (suspension) counter over the train
     for c, car in enumerate(template.cars):

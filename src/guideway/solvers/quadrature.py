@@ -107,9 +107,11 @@ def rational_band_integral(
     )
     diff = alpha[:, :, None] - np.conj(alpha)[:, None, :]  # (B, s, s), never 0 for stable poles
     cross = (log_span[:, :, :, None] - np.conj(log_span)[:, :, None, :]) / diff[:, None]
-    quad = np.einsum("bok,bnkl,bol->bno", residues, cross, np.conj(residues), optimize=True).real
+    # sum_kl R_ok cross_kl conj(R_ol) as a stacked matrix product (faster than einsum here)
+    quad = np.real((np.matmul(residues[:, None], cross) * np.conj(residues)[:, None]).sum(axis=-1))
     lin = 2.0 * np.real(
-        np.conj(direct)[:, None, :] * np.einsum("bok,bnk->bno", residues, -1j * log_span)
+        np.conj(direct)[:, None, :]
+        * (residues[:, None] * (-1j * log_span)[:, :, None, :]).sum(axis=-1)
     )
     const = (np.abs(direct) ** 2)[:, None, :] * (w2 - w1)[None, :, None]
     return np.asarray(const + lin + quad, dtype=float)

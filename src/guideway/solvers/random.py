@@ -18,7 +18,10 @@ Two integration schemes (see :mod:`guideway.solvers.quadrature`):
   vectorised adaptive Gauss-Kronrod on panels seeded at the resonances.
 
 ``method="auto"`` picks the exact scheme where it applies, for designs whose eigenvector
-matrix is well conditioned, and the adaptive one for the rest.
+matrix is well conditioned, and the adaptive one for the rest. For one-dimensional cars
+(state size 2 or 4) the poles and residues come in closed form
+(:mod:`guideway.solvers.small_systems`) and the eigen-solver only handles the designs that
+path declines (repeated poles).
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import check_speed, frequency_response_array
 from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
 from guideway.solvers.results import outputs_to_dataset
+from guideway.solvers.small_systems import SIZES as SMALL_SIZES
+from guideway.solvers.small_systems import poles_and_residues
 
 __all__ = ["RandomResponse", "RandomResponseSolver", "band_mean_square", "system_poles"]
 
@@ -88,9 +93,13 @@ def _velocity_state_space(
     n = m.shape[1]
     t = model.translation
     cg = model.input_damping[sel].sum(axis=2)  # (B, n)
-    minv_k = np.linalg.solve(m, k)
-    minv_c = np.linalg.solve(m, c)
-    minv_cg = np.linalg.solve(m, cg[..., None])[..., 0]
+    diag = np.diagonal(m, axis1=1, axis2=2)
+    if np.array_equal(m, diag[:, :, None] * np.eye(n)):  # lumped masses: M^-1 is a division
+        minv_k, minv_c, minv_cg = k / diag[:, :, None], c / diag[:, :, None], cg / diag
+    else:
+        minv_k = np.asarray(np.linalg.solve(m, k), dtype=float)
+        minv_c = np.asarray(np.linalg.solve(m, c), dtype=float)
+        minv_cg = np.asarray(np.linalg.solve(m, cg[..., None])[..., 0], dtype=float)
     b = len(sel)
     a_mat = np.zeros((b, 2 * n, 2 * n))
     a_mat[:, :n, n:] = np.eye(n)
@@ -111,14 +120,25 @@ def _exact_mean_square(
     bands: FloatArray,
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     a_mat, b_vec, c_mat, d_vec = _velocity_state_space(model, sel)
-    poles, vecs = np.linalg.eig(a_mat)
+    batch, n = a_mat.shape[:2]
+    poles = np.zeros((batch, n), dtype=complex)
+    residues = np.zeros((batch, c_mat.shape[1], n), dtype=complex)
+    closed = np.zeros(batch, dtype=bool)
+    if n in SMALL_SIZES:  # one-dimensional cars: closed-form roots, no eigen-solver
+        p_c, r_c, closed = poles_and_residues(a_mat, b_vec, c_mat)
+        poles[closed], residues[closed] = p_c[closed], r_c[closed]
+    good = closed.copy()
+    rest = np.flatnonzero(~closed)
+    if rest.size:
+        p_e, vecs = np.linalg.eig(a_mat[rest])
+        vinv = np.linalg.inv(vecs)
+        # 1-norm condition number of the eigenvector matrix
+        cond = np.abs(vecs).sum(axis=1).max(axis=1) * np.abs(vinv).sum(axis=1).max(axis=1)
+        good[rest] = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
+        vinv_b = (vinv @ b_vec[rest][..., None])[..., 0]
+        poles[rest] = p_e
+        residues[rest] = (c_mat[rest] @ vecs) * vinv_b[:, None, :]
     _check_stable(poles)
-    vinv = np.linalg.inv(vecs)
-    # 1-norm condition number of the eigenvector matrix
-    cond = np.abs(vecs).sum(axis=1).max(axis=1) * np.abs(vinv).sum(axis=1).max(axis=1)
-    good = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
-    vinv_b = (vinv @ b_vec[..., None])[..., 0]
-    residues = (c_mat @ vecs) * vinv_b[:, None, :]
     omega = 2.0 * np.pi * bands
     integral = rational_band_integral(
         poles, residues, d_vec.astype(complex), omega[:, 0], omega[:, 1]

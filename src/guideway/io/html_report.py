@@ -11,7 +11,7 @@ from __future__ import annotations
 import base64
 import html
 import io
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from pathlib import Path
 
 import pandas as pd
@@ -99,9 +99,18 @@ def _read(path: Path) -> pd.DataFrame | None:
     return frame if len(frame) else None
 
 
-def reference_report(folder: str | Path) -> str:
-    """HTML for a folder written by ``guideway reference``."""
+def reference_report(folder: str | Path, *, include: Collection[str] | None = None) -> str:
+    """HTML for a folder written by ``guideway reference``.
+
+    ``include``: the file stems (``comparison_3_1``, ``table_5_3``, ``fig_5_1``, ...) of one
+    run, so that files an earlier run left in the folder are not shown with it; None shows
+    every result file in the folder.
+    """
     root = Path(folder)
+
+    def wanted(stem: str) -> bool:
+        return include is None or stem in include
+
     parts = [
         '<p class="note">Recomputation of [NMI92] and the [PH] design example; '
         "highlighted rows lie outside the table's tolerance (see the summary); "
@@ -114,7 +123,7 @@ def reference_report(folder: str | Path) -> str:
             "<h2>Agreement with the published values</h2>",
             _table(agreement_overview(summary)),
         ]
-    for path in sorted(root.glob("comparison_*.csv")):
+    for path in sorted(p for p in root.glob("comparison_*.csv") if wanted(p.stem)):
         df = pd.read_csv(path, dtype={"mass_ratio": str}, keep_default_na=False, na_values=[""])
         name = path.stem.removeprefix("comparison_").replace("_", ".")
         published = df[df["published"].notna()] if "published" in df else df.iloc[0:0]
@@ -156,10 +165,10 @@ def reference_report(folder: str | Path) -> str:
             )
             parts.append(_table(df[cols], max_rows=400))
     for stem in ("table_5_3", "section_5_3", "table_1_1", "ph_cg_offset"):
-        frame = _read(root / f"{stem}.csv")
+        frame = _read(root / f"{stem}.csv") if wanted(stem) else None
         if frame is not None:
             parts += [f"<h2>{stem.replace('_', ' ')}</h2>", _table(frame)]
-    figures = sorted(root.glob("*.png"))
+    figures = sorted(p for p in root.glob("*.png") if wanted(p.stem))
     if figures:
         parts.append("<h2>Figures</h2>")
         parts += [_img(p.read_bytes(), p.stem.replace("_", " ")) for p in figures]
@@ -223,11 +232,14 @@ def sweep_report(store_path: str | Path) -> str:
     return _page(f"guideway sweep: {Path(store_path).name}", "".join(parts))
 
 
-def write_report(source: str | Path, out: str | Path | None = None) -> Path:
-    """Write ``report.html`` for a results store (``*.sqlite``) or a reference folder."""
+def write_report(
+    source: str | Path, out: str | Path | None = None, *, include: Collection[str] | None = None
+) -> Path:
+    """Write ``report.html`` for a results store (``*.sqlite``) or a reference folder
+    (``include``: see :func:`reference_report`)."""
     src = Path(source)
     if src.is_dir():
-        text = reference_report(src)
+        text = reference_report(src, include=include)
         target = Path(out) if out else src / "report.html"
     elif src.is_file():
         text = sweep_report(src)

@@ -254,7 +254,15 @@ def write_reference_study(
     (out / "report.md").write_text(_report_markdown(result, figures), encoding="utf-8")
     from guideway.io.html_report import write_report
 
-    return write_report(out, out / "report.html")
+    this_run = {
+        "summary",
+        "table_1_1",
+        "ph_cg_offset",
+        *(f"comparison_{_stem(key).removeprefix('table_')}" for key in result.tables),
+        *result.flexible,
+        *(Path(f).stem for f in figures),
+    }
+    return write_report(out, out / "report.html", include=this_run)
 
 
 def _period_figure() -> tuple[Any, Any]:

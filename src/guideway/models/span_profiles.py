@@ -30,7 +30,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+from typing import ClassVar, Literal, Protocol, Self, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -126,7 +126,7 @@ class _RepeatingSpans:
     def amplitude(self) -> float:
         return float(getattr(self, self._amplitude_field))
 
-    def scaled(self, factor: float) -> Any:
+    def scaled(self, factor: float) -> Self:
         name = self._amplitude_field
         return dataclasses.replace(self, **{name: getattr(self, name) * factor})  # type: ignore[type-var]
 
@@ -144,23 +144,10 @@ class StepProfile(_RepeatingSpans):
     step_height_m: float = 0.01
     pattern: tuple[float, ...] = (0.5, -0.5)
 
+    _amplitude_field: ClassVar[str] = "step_height_m"
+
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
-        )
-        object.__setattr__(self, "step_height_m", _amplitude("step_height_m", self.step_height_m))
-        object.__setattr__(self, "pattern", _pattern("pattern", self.pattern))
-
-    @property
-    def period_m(self) -> float:
-        return self.span_length_m * len(self.pattern)
-
-    @property
-    def amplitude(self) -> float:
-        return self.step_height_m
-
-    def scaled(self, factor: float) -> StepProfile:
-        return dataclasses.replace(self, step_height_m=self.step_height_m * factor)
+        self._validate()
 
     def elevation(self, x_m: npt.ArrayLike) -> FloatArray:
         x = np.asarray(x_m, dtype=float)
@@ -196,23 +183,10 @@ class RampProfile(_RepeatingSpans):
     slope: float = 1e-3
     pattern: tuple[float, ...] = (0.5, -0.5)
 
+    _amplitude_field: ClassVar[str] = "slope"
+
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "span_length_m", check_positive("span_length_m", self.span_length_m)
-        )
-        object.__setattr__(self, "slope", _amplitude("slope", self.slope))
-        object.__setattr__(self, "pattern", _pattern("pattern", self.pattern))
-
-    @property
-    def period_m(self) -> float:
-        return self.span_length_m * len(self.pattern)
-
-    @property
-    def amplitude(self) -> float:
-        return self.slope
-
-    def scaled(self, factor: float) -> RampProfile:
-        return dataclasses.replace(self, slope=self.slope * factor)
+        self._validate()
 
     def _piers(self) -> FloatArray:
         return np.asarray(self.pattern, dtype=float) * self.slope * self.span_length_m

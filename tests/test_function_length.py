@@ -34,9 +34,6 @@ BEING_SPLIT: dict[str, str] = {
     "guideway.solvers.magnet_time_domain.simulate_ems_car": "magnets",
     "guideway.cli.reference": "long",
     "guideway.cli.sweep": "long",
-    "guideway.io.reference.write_reference_figures": "long",
-    "guideway.io.reference_report._section_5_blocks": "long",
-    "guideway.io.reference_report.reference_document": "long",
     "guideway.studies.tolerance.tolerable_amplitude": "long",
 }
 

@@ -185,17 +185,27 @@ def write_reference_figures(result: ReferenceStudyResult, out: Path) -> list[str
     (``errors_overview.png``), the tolerance charts, Figs. 3.1/3.2, 5.1/5.2 and Section 5.3
     with the published check values marked, one period on span steps."""
     from guideway.plots.figures import release
-    from guideway.plots.flexible import plot_pressure_figure, plot_section_5_3
+
+    drawn = [*_table_figures(result), *_section_5_figures(result)]
+    if any(t in result.tables for t in ("4.1", "4.4", "4.7")):
+        drawn.append(("fig_4_period_step.png", _period_figure()))
+    names = []
+    for name, (fig, _) in drawn:
+        with atomic_output(out / name) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+        release(fig)
+        names.append(name)
+    return names
+
+
+def _table_figures(result: ReferenceStudyResult) -> list[tuple[str, Any]]:
+    """(file name, (figure, axes)) of Figs. 3.1/3.2, the parity plots, the overview of
+    relative errors and the tolerance charts of Tables 4.3/4.6/4.9."""
     from guideway.plots.periodic import plot_tolerance
     from guideway.plots.reference import plot_error_overview, plot_parity
     from guideway.plots.ride import plot_third_octave, plot_tradeoff
     from guideway.studies.reference import tolerance_rule
-    from guideway.studies.report_layout import (
-        parity_data,
-        relative_error_overview,
-        section_5_checks,
-        table_title,
-    )
+    from guideway.studies.report_layout import parity_data, relative_error_overview, table_title
 
     drawn: list[tuple[str, Any]] = [
         ("fig_3_1_tradeoff.png", plot_tradeoff(result.tradeoff)),
@@ -228,6 +238,16 @@ def write_reference_figures(result: ReferenceStudyResult, out: Path) -> list[str
                     ),
                 )
             )
+    return drawn
+
+
+def _section_5_figures(result: ReferenceStudyResult) -> list[tuple[str, Any]]:
+    """(file name, (figure, axes)) of Figs. 5.1/5.2 and Section 5.3, the published check
+    values marked."""
+    from guideway.plots.flexible import plot_pressure_figure, plot_section_5_3
+    from guideway.studies.report_layout import section_5_checks
+
+    drawn: list[tuple[str, Any]] = []
     checks = section_5_checks(result.flexible)
     for stem, label in (("fig_5_1", "single span"), ("fig_5_2", "two-span beam")):
         if stem in result.flexible:
@@ -251,15 +271,7 @@ def write_reference_figures(result: ReferenceStudyResult, out: Path) -> list[str
                 ),
             )
         )
-    if any(t in result.tables for t in ("4.1", "4.4", "4.7")):
-        drawn.append(("fig_4_period_step.png", _period_figure()))
-    names = []
-    for name, (fig, _) in drawn:
-        with atomic_output(out / name) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
-        release(fig)
-        names.append(name)
-    return names
+    return drawn
 
 
 def _period_figure() -> tuple[Any, Any]:

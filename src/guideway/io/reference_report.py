@@ -305,80 +305,95 @@ def _section_5_blocks(root: Path, flexible: dict[str, pd.DataFrame]) -> list[Blo
         ),
     ]
     for key in ("fig_5_1", "fig_5_2"):
-        if key not in flexible:
-            continue
-        anchor = key.replace("_", "-")
-        blocks += [
-            Heading(3, anchor, SECTION_5_NAMES[key].replace(" (", " - ").rstrip(")")),
-            _checks_table(checks, key),
-        ]
-        if (root / f"{key}.png").is_file():
-            blocks.append(
-                Figure(
-                    f"{key}.png",
-                    "Largest midspan deflection over y* of a uniform load W/L_s of length L_p "
-                    "against the crossing-frequency ratio V_c = (v/L_s)/f*, one curve per "
-                    "L_p/L_s; black diamonds: the published check values (tolerance 3 %). "
-                    "Curves that coincide are named on the figure.",
-                    key,
-                )
-            )
+        if key in flexible:
+            blocks += _pressure_figure_blocks(root, checks, key)
     if "section_5_3" in flexible:
-        runs = flexible["section_5_3"]
-        blocks += [
-            Heading(3, "section-5-3", "Section 5.3 - vehicles and trains on flexible spans"),
-            Paragraph(
-                "RMS values are over one period of the guideway (one span for single spans, "
-                "two spans for two-span continuous beams) once the train's rear is 15 spans "
-                "in, checked against the period before; the maximum midspan deflection is the "
-                "steady-state one. Earlier releases took the RMS over one span after 5 spans "
-                "and the maximum over the whole run: the two-span rows moved by about 10 % "
-                "(up to 26 %), single spans by a few per cent, the maximum deflection by at "
-                "most 3.7 % (docs/validation.md lists every row before and after)."
-            ),
-            _checks_table(checks, "section_5_3"),
-        ]
-        if (root / "fig_section_5_3.png").is_file():
-            blocks.append(
-                Figure(
-                    "fig_section_5_3.png",
-                    "RMS acceleration at front, centre and rear against y* for every case "
-                    "(colour: suspension; line: span type; marker: one car or a three-car "
-                    "train; dashed grey: the 0.04 g ride limit; black diamonds: the quoted "
-                    "values, tolerance 3 %).",
-                    "section_5_3",
-                    wide=True,
-                )
-            )
-        blocks += [
-            Paragraph("Every run (worst car of a train for each column):"),
-            PlainTable(_section_5_3_frame(runs), table="section_5_3-runs"),
-        ]
+        blocks += _section_5_3_blocks(root, checks, flexible["section_5_3"])
     if "table_5_3" in flexible:
-        blocks += [
-            Heading(3, "table-5-3", "Table 5.3 - least span stiffness for a ride limit"),
-            Paragraph(
-                "For each suspension and span type: the largest y* (least stiffness) at which "
-                "the worst RMS acceleration over front, centre and rear of every car of a "
-                "three-car train stays within the limit, and the RMS gap over y* there. The "
-                "RMS values are over one period of the guideway after 15 spans, as in Section "
-                "5.3 (earlier releases: one span after 5 spans): the two-span rows moved by "
-                "about 9-18 %, single spans by at most 1.2 % (docs/validation.md gives the "
-                "earlier and the present table). The publication's values of this table are "
-                "not shipped with the toolkit."
-            ),
-            Table53(flexible["table_5_3"]),
-        ]
-        if flexible["table_5_3"]["y_star_cm"].isna().any():
-            blocks.append(
-                Footnotes(
-                    (
-                        f"beyond the searched range: the limit holds for every y* searched, up "
-                        f"to {TABLE_5_3_SEARCH_LIMIT_CM:g} cm (the publication prints "
-                        f"'>{TABLE_5_3_SEARCH_LIMIT_CM:g}').",
-                    )
+        blocks += _table_5_3_blocks(flexible["table_5_3"])
+    return blocks
+
+
+def _pressure_figure_blocks(root: Path, checks: pd.DataFrame, key: str) -> list[Block]:
+    """Fig. 5.1 or 5.2 (``key``): its check values and, if drawn, the figure."""
+    blocks: list[Block] = [
+        Heading(3, key.replace("_", "-"), SECTION_5_NAMES[key].replace(" (", " - ").rstrip(")")),
+        _checks_table(checks, key),
+    ]
+    if (root / f"{key}.png").is_file():
+        blocks.append(
+            Figure(
+                f"{key}.png",
+                "Largest midspan deflection over y* of a uniform load W/L_s of length L_p "
+                "against the crossing-frequency ratio V_c = (v/L_s)/f*, one curve per "
+                "L_p/L_s; black diamonds: the published check values (tolerance 3 %). "
+                "Curves that coincide are named on the figure.",
+                key,
+            )
+        )
+    return blocks
+
+
+def _section_5_3_blocks(root: Path, checks: pd.DataFrame, runs: pd.DataFrame) -> list[Block]:
+    """Section 5.3: the window rule, its check values, the figure if drawn, every run."""
+    blocks: list[Block] = [
+        Heading(3, "section-5-3", "Section 5.3 - vehicles and trains on flexible spans"),
+        Paragraph(
+            "RMS values are over one period of the guideway (one span for single spans, "
+            "two spans for two-span continuous beams) once the train's rear is 15 spans "
+            "in, checked against the period before; the maximum midspan deflection is the "
+            "steady-state one. Earlier releases took the RMS over one span after 5 spans "
+            "and the maximum over the whole run: the two-span rows moved by about 10 % "
+            "(up to 26 %), single spans by a few per cent, the maximum deflection by at "
+            "most 3.7 % (docs/validation.md lists every row before and after)."
+        ),
+        _checks_table(checks, "section_5_3"),
+    ]
+    if (root / "fig_section_5_3.png").is_file():
+        blocks.append(
+            Figure(
+                "fig_section_5_3.png",
+                "RMS acceleration at front, centre and rear against y* for every case "
+                "(colour: suspension; line: span type; marker: one car or a three-car "
+                "train; dashed grey: the 0.04 g ride limit; black diamonds: the quoted "
+                "values, tolerance 3 %).",
+                "section_5_3",
+                wide=True,
+            )
+        )
+    return [
+        *blocks,
+        Paragraph("Every run (worst car of a train for each column):"),
+        PlainTable(_section_5_3_frame(runs), table="section_5_3-runs"),
+    ]
+
+
+def _table_5_3_blocks(frame: pd.DataFrame) -> list[Block]:
+    """Table 5.3 and, if a row is beyond the searched range, its footnote."""
+    blocks: list[Block] = [
+        Heading(3, "table-5-3", "Table 5.3 - least span stiffness for a ride limit"),
+        Paragraph(
+            "For each suspension and span type: the largest y* (least stiffness) at which "
+            "the worst RMS acceleration over front, centre and rear of every car of a "
+            "three-car train stays within the limit, and the RMS gap over y* there. The "
+            "RMS values are over one period of the guideway after 15 spans, as in Section "
+            "5.3 (earlier releases: one span after 5 spans): the two-span rows moved by "
+            "about 9-18 %, single spans by at most 1.2 % (docs/validation.md gives the "
+            "earlier and the present table). The publication's values of this table are "
+            "not shipped with the toolkit."
+        ),
+        Table53(frame),
+    ]
+    if frame["y_star_cm"].isna().any():
+        blocks.append(
+            Footnotes(
+                (
+                    f"beyond the searched range: the limit holds for every y* searched, up "
+                    f"to {TABLE_5_3_SEARCH_LIMIT_CM:g} cm (the publication prints "
+                    f"'>{TABLE_5_3_SEARCH_LIMIT_CM:g}').",
                 )
             )
+        )
     return blocks
 
 
@@ -462,21 +477,19 @@ def reference_document(folder: str | Path, *, include: Collection[str] | None = 
     def wanted(stem: str) -> bool:
         return include is None or stem in include
 
+    def frames(stems: tuple[str, ...]) -> dict[str, pd.DataFrame]:
+        return {
+            stem: frame
+            for stem in stems
+            if wanted(stem) and (frame := _csv(root / f"{stem}.csv")) is not None
+        }
+
     comparisons = {
         p.stem.removeprefix("comparison_").replace("_", "."): read_comparison(p)
         for p in sorted(root.glob("comparison_*.csv"))
         if wanted(p.stem)
     }
-    flexible = {
-        stem: frame
-        for stem in ("fig_5_1", "fig_5_2", "section_5_3", "table_5_3")
-        if wanted(stem) and (frame := _csv(root / f"{stem}.csv")) is not None
-    }
-    beyond = {
-        stem: frame
-        for stem in ("beyond_comfort", "beyond_monte_carlo")
-        if wanted(stem) and (frame := _csv(root / f"{stem}.csv")) is not None
-    }
+    flexible = frames(("fig_5_1", "fig_5_2", "section_5_3", "table_5_3"))
     blocks: list[Block] = [
         Paragraph(
             "Recomputation of [NMI92] (Wormley et al., DOT/FRA/NMI-92/23, 1992) and the [PH] "
@@ -487,91 +500,113 @@ def reference_document(folder: str | Path, *, include: Collection[str] | None = 
         ),
         *_summary_blocks(root, comparisons, flexible),
     ]
-    t11 = _csv(root / "table_1_1.csv") if wanted("table_1_1") else None
-    for anchor, title, tables in _SECTIONS:
-        present = [t for t in tables if t in comparisons]
-        if anchor == "section-1":
-            if t11 is not None:
-                blocks += [
-                    Heading(2, anchor, title),
-                    Paragraph(
-                        "A sinusoidal guideway of amplitude 1 cm passed at 125 m/s: the "
-                        "frequency, the guideway's acceleration amplitude and the "
-                        "transmissibility that keeps the car at 0.04 g RMS."
-                    ),
-                    PlainTable(
-                        t11.rename(
-                            columns={
-                                "wavelength_m": "wavelength [m]",
-                                "frequency_hz": "frequency [Hz]",
-                                "acceleration_amplitude_g": "acceleration amplitude [g]",
-                                "transmissibility_for_0_04g_rms": "transmissibility for 0.04 g RMS",
-                            }
-                        ),
-                        table="1.1",
-                    ),
-                ]
-            continue
+    if "table_1_1" in (t11 := frames(("table_1_1",))):
+        blocks += _section_1_blocks(t11["table_1_1"])
+    for anchor, title, tables in _SECTIONS[1:]:
         figs = [
             f
-            for f in (
-                ("fig_3_1_tradeoff.png", "fig_3_2_third_octave.png")
-                if anchor == "section-3"
-                else ()
-            )
+            for f in _SECTION_FIGURES.get(anchor, ())
             if wanted(Path(f).stem) and (root / f).is_file()
         ]
-        if not present and not figs:
-            continue
-        blocks.append(Heading(2, anchor, title))
-        for t in present:
-            blocks += _table_blocks(root, t, comparisons[t])
-        if "fig_3_1_tradeoff.png" in figs:
-            blocks += [
-                Heading(3, "fig-3-1", "Figure 3.1 - ride against gap for families of designs"),
-                Figure(
-                    "fig_3_1_tradeoff.png",
-                    "RMS car-body acceleration against RMS gap, one curve per design family "
-                    "(a damping ratio swept along it; open marker: lightest damping); dashed: "
-                    "0.04 g. One-dimensional vehicle, 125 m/s, A = 6.1e-8 m.",
-                    "fig-3-1",
-                ),
-            ]
-        if "fig_3_2_third_octave.png" in figs:
-            blocks += [
-                Heading(3, "fig-3-2", "Figure 3.2 - one-third-octave spectra"),
-                Figure(
-                    "fig_3_2_third_octave.png",
-                    "One-third-octave RMS acceleration (with the ISO 2631 reduced-comfort "
-                    "boundary) and gap per design; one-dimensional vehicle, 125 m/s.",
-                    "fig-3-2",
-                ),
-            ]
+        blocks += _results_section_blocks(
+            root,
+            Heading(2, anchor, title),
+            {t: comparisons[t] for t in tables if t in comparisons},
+            figs,
+        )
     blocks += _section_5_blocks(root, flexible)
-    blocks += _beyond_blocks(beyond)
-    ph = _csv(root / "ph_cg_offset.csv") if wanted("ph_cg_offset") else None
-    if ph is not None:
-        blocks += [
-            Heading(2, "ph", "[PH] heave and pitch modes against the c.g. offset"),
-            Paragraph(
-                "Natural frequencies and damping ratios of the [PH Table 1] car for radii of "
-                "gyration r² = 0.5, 1, 2 and c.g. offsets η from -0.2 to 0.2."
-            ),
-            PlainTable(
-                ph.rename(
-                    columns={
-                        "r2": "r²",
-                        "eta": "η",
-                        "heave_frequency_hz": "heave frequency [Hz]",
-                        "pitch_frequency_hz": "pitch frequency [Hz]",
-                        "heave_damping_ratio": "heave damping ratio",
-                        "pitch_damping_ratio": "pitch damping ratio",
-                    }
-                ),
-                table="ph",
-            ),
-        ]
+    blocks += _beyond_blocks(frames(("beyond_comfort", "beyond_monte_carlo")))
+    if "ph_cg_offset" in (ph := frames(("ph_cg_offset",))):
+        blocks += _ph_blocks(ph["ph_cg_offset"])
     return blocks
+
+
+def _section_1_blocks(t11: pd.DataFrame) -> list[Block]:
+    """Section 1: Table 1.1 (a sinusoidal guideway)."""
+    anchor, title, _ = _SECTIONS[0]
+    return [
+        Heading(2, anchor, title),
+        Paragraph(
+            "A sinusoidal guideway of amplitude 1 cm passed at 125 m/s: the "
+            "frequency, the guideway's acceleration amplitude and the "
+            "transmissibility that keeps the car at 0.04 g RMS."
+        ),
+        PlainTable(
+            t11.rename(
+                columns={
+                    "wavelength_m": "wavelength [m]",
+                    "frequency_hz": "frequency [Hz]",
+                    "acceleration_amplitude_g": "acceleration amplitude [g]",
+                    "transmissibility_for_0_04g_rms": "transmissibility for 0.04 g RMS",
+                }
+            ),
+            table="1.1",
+        ),
+    ]
+
+
+#: the figures each results section ends with, in order
+_SECTION_FIGURES = {"section-3": ("fig_3_1_tradeoff.png", "fig_3_2_third_octave.png")}
+
+_FIGURE_BLOCKS: dict[str, tuple[Block, ...]] = {
+    "fig_3_1_tradeoff.png": (
+        Heading(3, "fig-3-1", "Figure 3.1 - ride against gap for families of designs"),
+        Figure(
+            "fig_3_1_tradeoff.png",
+            "RMS car-body acceleration against RMS gap, one curve per design family "
+            "(a damping ratio swept along it; open marker: lightest damping); dashed: "
+            "0.04 g. One-dimensional vehicle, 125 m/s, A = 6.1e-8 m.",
+            "fig-3-1",
+        ),
+    ),
+    "fig_3_2_third_octave.png": (
+        Heading(3, "fig-3-2", "Figure 3.2 - one-third-octave spectra"),
+        Figure(
+            "fig_3_2_third_octave.png",
+            "One-third-octave RMS acceleration (with the ISO 2631 reduced-comfort "
+            "boundary) and gap per design; one-dimensional vehicle, 125 m/s.",
+            "fig-3-2",
+        ),
+    ),
+}
+
+
+def _results_section_blocks(
+    root: Path, heading: Heading, comparisons: dict[str, pd.DataFrame], figures: list[str]
+) -> list[Block]:
+    """Section 3 or 4: the tables it has results for, then its figures (none: no section)."""
+    if not comparisons and not figures:
+        return []
+    blocks: list[Block] = [heading]
+    for table, comparison in comparisons.items():
+        blocks += _table_blocks(root, table, comparison)
+    for name in figures:
+        blocks += _FIGURE_BLOCKS[name]
+    return blocks
+
+
+def _ph_blocks(ph: pd.DataFrame) -> list[Block]:
+    """The [PH] heave and pitch modes against the c.g. offset."""
+    return [
+        Heading(2, "ph", "[PH] heave and pitch modes against the c.g. offset"),
+        Paragraph(
+            "Natural frequencies and damping ratios of the [PH Table 1] car for radii of "
+            "gyration r² = 0.5, 1, 2 and c.g. offsets η from -0.2 to 0.2."
+        ),
+        PlainTable(
+            ph.rename(
+                columns={
+                    "r2": "r²",
+                    "eta": "η",
+                    "heave_frequency_hz": "heave frequency [Hz]",
+                    "pitch_frequency_hz": "pitch frequency [Hz]",
+                    "heave_damping_ratio": "heave damping ratio",
+                    "pitch_damping_ratio": "pitch damping ratio",
+                }
+            ),
+            table="ph",
+        ),
+    ]
 
 
 def _toc(blocks: list) -> list[Heading]:

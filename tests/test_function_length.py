@@ -32,8 +32,6 @@ BEING_SPLIT: dict[str, str] = {
     "guideway.studies.sweeps.run_sweep": "perf",
     "guideway.io.runner.run_scenario": "magnets",
     "guideway.solvers.magnet_time_domain.simulate_ems_car": "magnets",
-    "guideway.cli.reference": "long",
-    "guideway.cli.sweep": "long",
     "guideway.studies.tolerance.tolerable_amplitude": "long",
 }
 

@@ -13,7 +13,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, Literal, TypeVar
 
 import click
 
@@ -27,6 +27,10 @@ from guideway.files import (
     prepare_output_dir,
     safe_file_name,
 )
+
+if TYPE_CHECKING:
+    from guideway.studies.reference import ReferenceStudyResult
+    from guideway.studies.sweeps import ResultStore, SweepSpec
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -214,7 +218,6 @@ def reference(out_dir: Path, only: str | None, no_plots: bool, resume: bool, qui
     from guideway.io.reference import ReferenceCheckpoint, write_reference_study
     from guideway.models.parameter_sets import NMI92_STANDARD_GRAVITY
     from guideway.studies.reference import parse_only, run_reference_study
-    from guideway.studies.report_layout import section_5_summary
 
     start = time.perf_counter()
     parse_only(only)  # reject a bad list before touching the folder
@@ -270,40 +273,49 @@ def reference(out_dir: Path, only: str | None, no_plots: bool, resume: bool, qui
         f"Reference study written to {out_dir.resolve()} ({time.perf_counter() - start:.1f} s)"
     )
     click.echo(f"Report: {report.resolve()} (and {report.with_suffix('.md').name} beside it)")
-    if len(result.summary) or result.flexible:
-        click.echo("Agreement with published values:")
-        for rec in result.summary.to_dict(orient="records"):
-            if rec["published_rows"]:
-                outside = int(rec["outside_tolerance"])
-                documented = int(rec["documented_discrepancies"])
-                tail = ""
-                if outside:
-                    tail = f"; {outside} outside" + (
-                        ", all documented publication discrepancies (docs/validation.md)"
-                        if documented == outside
-                        else f", {outside - documented} NOT documented"
-                    )
-                click.echo(
-                    f"  Table {rec['table']}: {rec['published_rows']} values, median |rel. error| "
-                    f"{rec['median_abs_relative_error']:.2%}, "
-                    f"max {rec['max_abs_relative_error']:.2%}, "
-                    f"{rec['share_within_printed_digit']:.1%} within printed digit, "
-                    f"{rec['share_within_tolerance']:.1%} within tolerance "
-                    f"({rec['tolerance']}){tail}"
+    _echo_agreement(result)
+
+
+def _echo_agreement(result: ReferenceStudyResult) -> None:
+    """The agreement of each table (and of Section 5's check values) with the published
+    values, one line each."""
+    from guideway.studies.report_layout import section_5_summary
+
+    if not (len(result.summary) or result.flexible):
+        return
+    click.echo("Agreement with published values:")
+    for rec in result.summary.to_dict(orient="records"):
+        if rec["published_rows"]:
+            outside = int(rec["outside_tolerance"])
+            documented = int(rec["documented_discrepancies"])
+            tail = ""
+            if outside:
+                tail = f"; {outside} outside" + (
+                    ", all documented publication discrepancies (docs/validation.md)"
+                    if documented == outside
+                    else f", {outside - documented} NOT documented"
                 )
-            else:
-                click.echo(
-                    f"  Table {rec['table']}: {rec['rows']} values computed (none published here)"
-                )
-        for rec in section_5_summary(result.flexible).to_dict(orient="records"):
-            if rec["checks"]:
-                click.echo(
-                    f"  {rec['name']}: {rec['within']} of {rec['checks']} quoted check values "
-                    f"within {rec['tolerance']} (max |rel. error| "
-                    f"{rec['max_abs_relative_error']:.1%}), compared with {rec['compared_with']}"
-                )
-            else:
-                click.echo(f"  {rec['name']}: {rec['compared_with']}")
+            click.echo(
+                f"  Table {rec['table']}: {rec['published_rows']} values, median |rel. error| "
+                f"{rec['median_abs_relative_error']:.2%}, "
+                f"max {rec['max_abs_relative_error']:.2%}, "
+                f"{rec['share_within_printed_digit']:.1%} within printed digit, "
+                f"{rec['share_within_tolerance']:.1%} within tolerance "
+                f"({rec['tolerance']}){tail}"
+            )
+        else:
+            click.echo(
+                f"  Table {rec['table']}: {rec['rows']} values computed (none published here)"
+            )
+    for rec in section_5_summary(result.flexible).to_dict(orient="records"):
+        if rec["checks"]:
+            click.echo(
+                f"  {rec['name']}: {rec['within']} of {rec['checks']} quoted check values "
+                f"within {rec['tolerance']} (max |rel. error| "
+                f"{rec['max_abs_relative_error']:.1%}), compared with {rec['compared_with']}"
+            )
+        else:
+            click.echo(f"  {rec['name']}: {rec['compared_with']}")
 
 
 @main.command()
@@ -528,10 +540,8 @@ def sweep(
                f"{' x '.join(str(n) for n in spec.shape)}) -> {store_path}")  # fmt: skip
     if spec.n_cases > spec.max_cases and not yes:
         raise GuidewayValueError(
-            "sweep.max_cases", spec.max_cases,
-            f"the sweep has {spec.n_cases} cases, more than max_cases; raise max_cases in "
-            "[sweep] or rerun with --yes to confirm",
-        )  # fmt: skip
+            "sweep.max_cases", spec.max_cases, _TOO_MANY_CASES.format(spec.n_cases)
+        )
     if export_dir is not None:
         prepare_output_dir(export_dir, "--export")
     cases = spec.cases(base)  # lazy: one case at a time
@@ -566,20 +576,31 @@ def sweep(
         click.echo(f"done {summary.done}, skipped (already finished) {summary.skipped}, "
                    f"failed {summary.failed} of {summary.total}")  # fmt: skip
         if export_dir is not None:
-            ds = store.dataset(spec)
-            frame = store.frame()
-            with atomic_output(export_dir / "results.nc") as tmp:
-                ds.to_netcdf(tmp, engine="scipy")
-            with atomic_output(export_dir / "results.parquet") as tmp:
-                frame.to_parquet(tmp, index=False)
-            with atomic_output(export_dir / "results.csv") as tmp:
-                frame.to_csv(tmp, index=False)
-            click.echo(f"Exported to {export_dir}")
+            _export_sweep(store, spec, export_dir)
     if summary.failed:
         click.echo(
             f"{summary.failed} case(s) failed; see the 'error' column of the store", err=True
         )
         sys.exit(3)
+
+
+_TOO_MANY_CASES = (
+    "the sweep has {} cases, more than max_cases; raise max_cases in [sweep] or rerun with "
+    "--yes to confirm"
+)
+
+
+def _export_sweep(store: ResultStore, spec: SweepSpec, export_dir: Path) -> None:
+    """results.nc (labelled over the sweep's axes), results.parquet and results.csv."""
+    ds = store.dataset(spec)
+    frame = store.frame()
+    with atomic_output(export_dir / "results.nc") as tmp:
+        ds.to_netcdf(tmp, engine="scipy")
+    with atomic_output(export_dir / "results.parquet") as tmp:
+        frame.to_parquet(tmp, index=False)
+    with atomic_output(export_dir / "results.csv") as tmp:
+        frame.to_csv(tmp, index=False)
+    click.echo(f"Exported to {export_dir}")
 
 
 @main.command()

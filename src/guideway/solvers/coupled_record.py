@@ -1,0 +1,116 @@
+"""The accumulator of a coupled run: what is saved of the samples the stepper produces.
+
+Always kept, in memory independent of the number of steps: the RMS (trapezoidal) and the
+peak ``|y|`` of every vehicle output over each requested time window, and the largest
+midspan deflection and sagging moment over the whole run. With ``keep_history`` the
+samples themselves too (memory then grows with the steps).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import xarray as xr
+
+from guideway.solvers.coupled_system import CoupledSystem, Samples
+from guideway.solvers.results import add_displacements, outputs_to_dataset
+
+__all__ = ["RunAccumulator", "WindowStats"]
+
+FloatArray = npt.NDArray[np.floating[Any]]
+
+
+class WindowStats:
+    """Running integral of ``y^2`` (trapezoidal) and peak ``|y|`` over ``[start, end]`` [s]
+    of samples added in time order."""
+
+    def __init__(self, window_s: tuple[float, float], n_outputs: int) -> None:
+        self.window_s = window_s
+        self.sum_sq = np.zeros(n_outputs)
+        self.peak = np.zeros(n_outputs)
+        self._prev: tuple[float, FloatArray] | None = None  # last in-window (time, y^2)
+
+    def add(self, t: FloatArray, y: FloatArray) -> None:
+        inside = (t >= self.window_s[0] - 1e-12) & (t <= self.window_s[1] + 1e-12)
+        if not np.any(inside):
+            return
+        tw, sq = t[inside], y[inside] ** 2
+        if self._prev is not None:
+            tw = np.concatenate([[self._prev[0]], tw])
+            sq = np.vstack([self._prev[1][None], sq])
+        self.sum_sq = self.sum_sq + (0.5 * (sq[1:] + sq[:-1]) * np.diff(tw)[:, None]).sum(axis=0)
+        self._prev = (float(tw[-1]), sq[-1])
+        self.peak = np.maximum(self.peak, np.abs(y[inside]).max(axis=0))
+
+    def rms(self) -> FloatArray:
+        return np.asarray(np.sqrt(self.sum_sq / (self.window_s[1] - self.window_s[0])))
+
+
+class RunAccumulator:
+    """Metrics over ``windows_s`` (the first is the run's reported window), largest midspan
+    deflection and moment, and optionally the histories, of a run of ``system``."""
+
+    def __init__(
+        self, system: CoupledSystem, windows_s: list[tuple[float, float]], keep_history: bool
+    ) -> None:
+        self.system = system
+        n_out, n_mid = len(system.model.outputs), system.midspans_m.size
+        self.windows = [WindowStats(w, n_out) for w in windows_s]
+        self.max_deflection = np.full(n_mid, -np.inf)
+        self.max_moment = np.full(n_mid, -np.inf)
+        self._history: list[tuple[FloatArray, Samples]] | None = [] if keep_history else None
+
+    def add(self, t: FloatArray, samples: Samples) -> None:
+        """Samples at the times ``t`` (after those already added)."""
+        np.maximum(self.max_deflection, samples.deflection.max(axis=0), out=self.max_deflection)
+        np.maximum(self.max_moment, samples.moment.max(axis=0), out=self.max_moment)
+        for window in self.windows:
+            window.add(t, samples.y)
+        if self._history is not None:
+            self._history.append((t, samples))
+
+    def window_datasets(self, index: int = 0) -> tuple[xr.Dataset, xr.Dataset]:
+        """RMS and peak datasets of window ``index``."""
+        model, stats = self.system.model, self.windows[index]
+        window = stats.window_s
+        rms = outputs_to_dataset(
+            stats.rms()[None], model, leading_dims=("design",), squeeze_design=True,
+            attrs={"window_start_s": window[0], "window_end_s": window[1], "quantity": "rms"},
+        )  # fmt: skip
+        peaks = outputs_to_dataset(
+            stats.peak[None], model, leading_dims=("design",), squeeze_design=True
+        )
+        return rms, peaks
+
+    def maxima(self) -> tuple[xr.DataArray, xr.DataArray]:
+        """Largest midspan deflection [m, down] and sagging moment [N m] over the run."""
+        coords = {"midspan_x_m": ("midspan", self.system.midspans_m)}
+        max_d = xr.DataArray(self.max_deflection, dims="midspan", coords=coords,
+                             attrs={"units": "m"})  # fmt: skip
+        max_m = xr.DataArray(self.max_moment, dims="midspan", coords=coords,
+                             attrs={"units": "N m"})  # fmt: skip
+        return max_d, max_m
+
+    def history(self, duration_s: float, time_step_s: float) -> xr.Dataset | None:
+        """The kept samples as a labelled Dataset (None without ``keep_history``)."""
+        if self._history is None:
+            return None
+        system = self.system
+        times = np.concatenate([t for t, _ in self._history])
+        y, defl, force, disp, moment = (
+            np.concatenate(a) for a in zip(*(s for _, s in self._history), strict=True)
+        )
+        x_train = system.origin0_m + system.speed_m_per_s * times
+        history = outputs_to_dataset(
+            y[None], system.model, leading_dims=("design", "time"), squeeze_design=True,
+            leading_coords={"time": ("time", times, {"units": "s"}),
+                            "train_position_m": ("time", x_train)},
+            attrs={"duration_s": duration_s, "time_step_s": time_step_s},
+        )  # fmt: skip
+        history["deflection"] = (("time", "midspan"), defl, {"units": "m", "sign": "down"})
+        history["force"] = (("time", "suspension"), force, {"units": "N", "sign": "down"})
+        history["moment"] = (("time", "midspan"), moment, {"units": "N m", "sign": "sagging"})
+        history = history.assign_coords(midspan_x_m=("midspan", system.midspans_m))
+        return add_displacements(history, system.model, disp)

@@ -1,6 +1,7 @@
 """Self-contained HTML reports (no external resources; figures embedded as data URIs).
 
-* :func:`sweep_report` — a results store: scenario, counts, the results table (failed cases
+* :func:`sweep_report` — a results store: scenario, counts, the results table (each case's
+  metrics, those of :meth:`guideway.io.pipeline.ScenarioResult.metrics`; failed cases
   highlighted) and figures of the main metrics against the sweep axes.
 * :func:`reference_report` — a reference-study folder (:mod:`guideway.io.reference_report`).
 """
@@ -16,6 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from guideway.files import write_text_atomic
+from guideway.io.pipeline import is_headline_metric
 from guideway.io.reference_report import reference_document, render_html
 
 __all__ = ["reference_report", "sweep_label", "sweep_report", "write_report"]
@@ -171,11 +173,7 @@ def sweep_report(store_path: str | Path) -> str:
     ]
     if "scenario" in meta:
         parts += ["<h2>Scenario</h2>", f"<pre>{html.escape(meta['scenario'])}</pre>"]
-    metrics = [
-        c
-        for c in frame.columns
-        if c.endswith((".acc_rms_g.max", ".gap_rms_m.max", "deflection_over_ystar"))
-    ]
+    metrics = [c for c in frame.columns if is_headline_metric(c)]  # ScenarioResult.metrics()
     if len(frame) and axes and metrics:
         parts.append("<h2>Figures</h2>")
         done = frame[frame["status"] == "done"]

@@ -29,7 +29,7 @@ import numpy as np
 import xarray as xr
 
 from guideway.errors import ScenarioError
-from guideway.io.scenario import Scenario
+from guideway.io.scenario import CamberSection, RampSection, Scenario, StepSection
 from guideway.models.beams import Guideway
 from guideway.models.spectra import sample_profile
 from guideway.models.vehicle import Train
@@ -39,7 +39,13 @@ from guideway.solvers.random import RandomResponse, RandomResponseSolver
 from guideway.solvers.results import select_location
 from guideway.solvers.time_domain import TimeDomainSolver, TimeResponse
 
-__all__ = ["ScenarioResult", "solve_scenario"]
+__all__ = [
+    "HEADLINE_METRICS",
+    "ScenarioResult",
+    "is_headline_metric",
+    "single_profile_scenario",
+    "solve_scenario",
+]
 
 
 class SummedProfile:
@@ -117,6 +123,17 @@ class ScenarioResult:
         return out
 
 
+#: endings of the metric keys of :meth:`ScenarioResult.metrics` a report draws against the
+#: sweep axes: the largest RMS acceleration and RMS gap of each response, and the largest
+#: midspan deflection over y* of a coupled run
+HEADLINE_METRICS = (".acc_rms_g.max", ".gap_rms_m.max", ".max_deflection_over_ystar")
+
+
+def is_headline_metric(key: str) -> bool:
+    """Whether ``key`` (a key of :meth:`ScenarioResult.metrics`) is a headline metric."""
+    return key.endswith(HEADLINE_METRICS)
+
+
 def _rms_metrics(prefix: str, rms: xr.Dataset, g: float) -> dict[str, float]:
     acc = rms["acceleration"]
     out = {
@@ -177,6 +194,19 @@ def solve_scenario(sc: Scenario, *, store_history: bool = True) -> ScenarioResul
         coupled=coupled, measured=measured_run, guideway=flexible, weight_n=weight,
         roughness_sample=sample, measured_profile=None if measured is None else measured[0],
     )  # fmt: skip
+
+
+def single_profile_scenario(sc: Scenario, index: int) -> Scenario:
+    """``sc`` with only its ``index``-th span-periodic ``[[profile]]`` (counted over the
+    span-periodic entries, in file order) and no ``[roughness]``: what ``guideway
+    tolerance`` solves for each profile (:func:`solve_scenario` of it is that profile's
+    periodic steady state on the scenario's train, at its output points)."""
+    periodic = [p for p in sc.profile if isinstance(p, StepSection | RampSection | CamberSection)]
+    if not 0 <= index < len(periodic):
+        raise ScenarioError(
+            "profile", index, f"is not one of the {len(periodic)} span-periodic [[profile]] entries"
+        )
+    return sc.model_copy(update={"profile": [periodic[index]], "roughness": None})
 
 
 def _measured_run(

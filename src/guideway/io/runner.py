@@ -35,7 +35,7 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, ScenarioError, SolverError
 from guideway.files import atomic_output, prepare_output_dir
-from guideway.io.pipeline import solve_scenario
+from guideway.io.pipeline import single_profile_scenario, solve_scenario
 from guideway.io.results import dataset_to_frame, write_dataset
 from guideway.io.scenario import Scenario
 from guideway.metrics.comfort import comfort_frequency_domain
@@ -44,7 +44,7 @@ from guideway.models.beams import Guideway
 from guideway.models.equations import assemble
 from guideway.models.vehicle import Train
 from guideway.solvers.coupled import CoupledResponse, static_reactions
-from guideway.studies.tolerance import tolerable_amplitude
+from guideway.studies.tolerance import tolerance_from_response
 
 __all__ = ["RunSummary", "run_scenario", "run_tolerance"]
 
@@ -330,7 +330,11 @@ def _coupled_plots(
 
 
 def run_tolerance(sc: Scenario, out: Path) -> tuple[pd.DataFrame, list[Path]]:
-    """Largest tolerable amplitude of each span-periodic profile of the scenario."""
+    """Largest tolerable amplitude of each span-periodic profile of the scenario: each
+    profile's steady state solved by the scenario pipeline (:func:`~guideway.io.pipeline.
+    solve_scenario` of :func:`~guideway.io.pipeline.single_profile_scenario`, the solve of
+    ``guideway run``, ``[outputs] points_m`` included), scaled to the limits by
+    :func:`~guideway.studies.tolerance.tolerance_from_response`."""
     if sc.guideway is not None:
         raise ScenarioError(
             "guideway", "[guideway]",
@@ -346,10 +350,10 @@ def run_tolerance(sc: Scenario, out: Path) -> tuple[pd.DataFrame, list[Path]]:
     rows = []
     for i, profile in enumerate(profiles):
         try:
-            tol = tolerable_amplitude(
-                sc.vehicle_model(),
-                profile=profile,
-                speed_m_per_s=sc.operation.speed_m_per_s,
+            response = solve_scenario(single_profile_scenario(sc, i)).periodic
+            assert response is not None  # a span-periodic profile on a rigid guideway
+            tol = tolerance_from_response(
+                response,
                 acc_limit_g=sc.tolerance.acc_limit_g,
                 gap_limit_m=sc.tolerance.gap_limit_m,
                 standard_gravity=sc.outputs.standard_gravity,

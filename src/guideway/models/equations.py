@@ -1,4 +1,4 @@
-"""Equations of motion of a train of rigid cars on suspensions I-IV (pure linear algebra).
+"""Equations of motion of a train of rigid cars on suspensions (pure linear algebra).
 
 For a batch of trains of one structure this builds the second-order model ::
 
@@ -31,12 +31,15 @@ from __future__ import annotations
 
 import dataclasses
 import operator
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from guideway.errors import GuidewayValueError, check_finite
+from guideway.models.suspension import Suspension
+from guideway.models.topologies import INERTIAL, MountNodes, Node, Stamp, Topology
 from guideway.models.vehicle import Car, Train, as_train
 
 __all__ = ["LinearModel", "OutputInfo", "assemble"]
@@ -120,24 +123,10 @@ class LinearModel:
         return a
 
 
-#: the element values of a suspension, fetched together for a whole batch
-_ELEMENT_NAMES = (
-    "secondary_stiffness",
-    "secondary_damping",
-    "absolute_damping",
-    "magnet_mass",
-    "magnetic_stiffness",
-    "magnetic_damping",
-)
-_ELEMENT_VALUES = operator.attrgetter(*_ELEMENT_NAMES)
-
-
 def _car_structure(car: Car) -> tuple[object, ...]:
     return (
         car.pitch_inertia is not None,
-        tuple(
-            (m.position_m, m.suspension.model.has_magnet_module, m.pad_length_m) for m in car.mounts
-        ),
+        tuple((m.position_m, m.suspension.topology.structure, m.pad_length_m) for m in car.mounts),
     )
 
 
@@ -145,29 +134,11 @@ def _structure(train: Train) -> tuple[object, ...]:
     return (train.car_positions_m, tuple(_car_structure(car) for car in train.cars))
 
 
-def assemble(
-    vehicles: Car | Train | Sequence[Car | Train],
-    *,
-    points_m: Sequence[float] = (),
-    model_i_pitch_quirk: bool = False,
-) -> LinearModel:
-    """Equations (1)-(2) for one vehicle or a batch of vehicles of one structure.
-
-    Parameters
-    ----------
-    vehicles
-        A car, a train, or a sequence of them that share one structure (same cars,
-        suspension positions, model topology and pads; element values may differ).
-    points_m
-        Extra body points [m from each car's c.g.] at which to report acceleration, besides
-        the c.g. (``center``) and the point above each suspension (``s1``..``sN``).
-    model_i_pitch_quirk
-        Reproduce the published Model I point accelerations (see module docstring).
-    """
+def _batch(vehicles: Car | Train | Sequence[Car | Train]) -> tuple[Train, list[tuple[Car, ...]]]:
+    """The template train and every design's cars, checked to share one structure."""
     if isinstance(vehicles, Car | Train):
         vehicles = [vehicles]
     vehicles = list(vehicles)
-    points_m = [check_finite(f"points_m[{i}]", x) for i, x in enumerate(points_m)]
     if not vehicles:
         raise GuidewayValueError("vehicles", [], "needs at least one vehicle")
     if all(isinstance(v, Car) for v in vehicles):
@@ -188,206 +159,211 @@ def assemble(
                 f"vehicles[{i}]",
                 getattr(vehicles[i], "name", type(vehicles[i]).__name__),
                 "every vehicle of a batch must share the structure of vehicles[0] "
-                "(cars, suspension positions, models with/without magnet module, pads)",
+                "(cars, suspension positions, model topologies, pads)",
             )
-    batch = len(train_cars)
+    return template, train_cars
 
-    # degrees of freedom
-    dof_labels: list[str] = []
-    body_index: list[tuple[int, int | None]] = []  # per car: (iz, itheta)
-    module_index: list[list[int | None]] = []  # per car, per mount
-    for c, car in enumerate(template.cars):
-        iz = len(dof_labels)
-        dof_labels.append(f"car{c}.heave")
-        ith = None
-        if car.has_pitch:
-            ith = len(dof_labels)
-            dof_labels.append(f"car{c}.pitch")
-        body_index.append((iz, ith))
-        mods: list[int | None] = []
-        for k, m in enumerate(car.mounts):
-            if m.suspension.model.has_magnet_module:
-                mods.append(len(dof_labels))
-                dof_labels.append(f"car{c}.module.s{k + 1}")
-            else:
-                mods.append(None)
-        module_index.append(mods)
-    n = len(dof_labels)
-    n_in = sum(car.n_suspensions for car in template.cars)
 
-    mass = np.zeros((batch, n, n))
-    damping = np.zeros((batch, n, n))
-    stiffness = np.zeros((batch, n, n))
-    absolute = np.zeros((batch, n, n))
-    k_g = np.zeros((batch, n, n_in))
-    c_g = np.zeros((batch, n, n_in))
-    k_gg = np.zeros((batch, n_in))
-    c_gg = np.zeros((batch, n_in))
-    translation = np.zeros(n)
+@dataclasses.dataclass(frozen=True)
+class _Layout:
+    """Coordinates of a train: labels, per car ``(iz, itheta)``, per mount its topology
+    and nodes (body point, guideway input, internal degrees of freedom)."""
 
-    def values(c: int, getter: str) -> FloatArray:
-        return np.array([getattr(tc[c], getter) for tc in train_cars], dtype=float)
+    dof_labels: tuple[str, ...]
+    bodies: tuple[tuple[int, int | None], ...]
+    topologies: tuple[tuple[Topology, ...], ...]
+    nodes: tuple[tuple[MountNodes, ...], ...]
 
-    elements: dict[tuple[int, int], FloatArray] = {}  # (car, mount) -> (6, B) values
+    @classmethod
+    def of(cls, train: Train) -> _Layout:
+        labels: list[str] = []
+        bodies, internal = [], []
+        for c, car in enumerate(train.cars):
+            iz = len(labels)
+            labels.append(f"car{c}.heave")
+            ith = None
+            if car.has_pitch:
+                ith = len(labels)
+                labels.append(f"car{c}.pitch")
+            bodies.append((iz, ith))
+            per_mount = []
+            for k, m in enumerate(car.mounts):
+                names = m.suspension.topology.dofs
+                per_mount.append({d: len(labels) + i for i, d in enumerate(names)})
+                labels += [f"car{c}.{d}.s{k + 1}" for d in names]
+            internal.append(per_mount)
+        n, j = len(labels), 0
+        nodes = []
+        for c, car in enumerate(train.cars):
+            iz, ith = bodies[c]
+            per_car = []
+            for k, m in enumerate(car.mounts):
+                body = np.zeros(n)
+                body[iz] = 1.0
+                if ith is not None:
+                    body[ith] = m.position_m
+                dofs = {d: Node(q=np.eye(n)[i]) for d, i in internal[c][k].items()}
+                per_car.append(MountNodes(body=Node(q=body), guideway=Node(input=j), dofs=dofs))
+                j += 1
+            nodes.append(tuple(per_car))
+        topologies = tuple(tuple(m.suspension.topology for m in car.mounts) for car in train.cars)
+        return cls(tuple(labels), tuple(bodies), topologies, tuple(nodes))
 
-    def mount_values(c: int, k: int, name: str) -> FloatArray:
-        if (c, k) not in elements:
-            elements[(c, k)] = np.array(
-                [_ELEMENT_VALUES(tc[c].mounts[k].suspension) for tc in train_cars], dtype=float
-            ).T
-        return elements[(c, k)][_ELEMENT_NAMES.index(name)]
+    @property
+    def n_dof(self) -> int:
+        return len(self.dof_labels)
 
-    j = 0  # input (suspension) counter over the train
-    for c, car in enumerate(template.cars):
-        iz, ith = body_index[c]
-        translation[iz] = 1.0
-        mass[:, iz, iz] = values(c, "sprung_mass")
-        if ith is not None:
-            mass[:, ith, ith] = np.array([tc[c].pitch_inertia for tc in train_cars], dtype=float)
-        for k, mount in enumerate(car.mounts):
-            body = np.zeros(n)
-            body[iz] = 1.0
-            if ith is not None:
-                body[ith] = mount.position_m
-            k_s = mount_values(c, k, "secondary_stiffness")[:, None, None]
-            b_s = mount_values(c, k, "secondary_damping")[:, None, None]
-            b_a = mount_values(c, k, "absolute_damping")[:, None, None]
-            iu = module_index[c][k]
-            if iu is None:  # Model I: body -- K_s, B_s -- guideway; B_a on the body
-                bb = np.outer(body, body)[None]
-                stiffness += k_s * bb
-                damping += (b_s + b_a) * bb
-                absolute += b_a * bb
-                k_g[:, :, j] += k_s[:, :, 0] * body
-                c_g[:, :, j] += b_s[:, :, 0] * body
-                k_gg[:, j] = k_s[:, 0, 0]
-                c_gg[:, j] = b_s[:, 0, 0]
-            else:  # body -- K_s, B_s -- module -- K_u, B_u -- guideway; B_a on the module
-                translation[iu] = 1.0
-                rel = body.copy()
-                rel[iu] = -1.0
-                rr = np.outer(rel, rel)[None]
-                stiffness += k_s * rr
-                damping += b_s * rr
-                m_u = mount_values(c, k, "magnet_mass")
-                k_u = mount_values(c, k, "magnetic_stiffness")
-                b_u = mount_values(c, k, "magnetic_damping")
-                b_a1 = b_a[:, 0, 0]
-                mass[:, iu, iu] = m_u
-                stiffness[:, iu, iu] += k_u
-                damping[:, iu, iu] += b_u + b_a1
-                absolute[:, iu, iu] += b_a1
-                k_g[:, iu, j] = k_u
-                c_g[:, iu, j] = b_u
-                k_gg[:, j] = k_u
-                c_gg[:, j] = b_u
-            j += 1
 
-    # outputs
-    rows: list[tuple[OutputInfo, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]] = []
-    zero_n = np.zeros((batch, n))
-    zero_m = np.zeros(n_in)
-    j0 = 0
-    for c, car in enumerate(template.cars):
-        iz, ith = body_index[c]
-        inertia = mass[:, ith, ith] if ith is not None else None
-        quirk = (
-            model_i_pitch_quirk
-            and ith is not None
-            and any(not m.suspension.model.has_magnet_module for m in car.mounts)
-        )
-        point_list = [("center", 0.0)]
-        point_list += [(f"s{k + 1}", m.position_m) for k, m in enumerate(car.mounts)]
-        point_list += [(f"x{x:+g}m", float(x)) for x in points_m]
-        for loc, x in point_list:
-            ya = np.zeros((batch, n))
-            yv = np.zeros((batch, n))
-            ya[:, iz] = 1.0
-            if ith is not None:
-                ya[:, ith] = x
-                if quirk and x != 0.0 and inertia is not None:
-                    # theta''_printed = theta'' + (C_abs q')_theta / I  (moment of B_a removed)
-                    yv += x * absolute[:, ith, :] / inertia[:, None]
-            elif x != 0.0:
-                raise GuidewayValueError(
-                    "points_m",
-                    list(points_m),
-                    "a heave-only car has no pitch: points must be at x = 0",
-                )
-            rows.append((OutputInfo("acceleration", c, loc, x), zero_n, yv, ya, zero_m, zero_m))
-        ya = np.zeros((batch, n))
+def _elements(
+    train_cars: list[tuple[Car, ...]], c: int, k: int, topology: Topology
+) -> dict[str, FloatArray]:
+    """The stamp's elements of mount ``k`` of car ``c`` over the batch: name -> (B,)."""
+    names = topology.stamp_elements
+    if set(names) <= _NAMED_ELEMENTS and len(names) > 1:
+        get: Callable[[Suspension], Any] = operator.attrgetter(*names)
+    else:
+        get = lambda s: tuple(s.element(n) for n in names)  # noqa: E731
+    values = np.array([get(tc[c].mounts[k].suspension) for tc in train_cars], dtype=float)
+    return {name: values[:, i] for i, name in enumerate(names)}
+
+
+_NAMED_ELEMENTS = frozenset(f.name for f in dataclasses.fields(Suspension)) - {"model", "extra"}
+
+Row = tuple[OutputInfo, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+def _difference(a: Node, b: Node, n: int, m: int) -> tuple[FloatArray, FloatArray]:
+    """``x_a - x_b`` as (weights of q (n,), weights of u (m,))."""
+    q, u = np.zeros(n), np.zeros(m)
+    for node, sign in ((a, 1.0), (b, -1.0)):
+        if node.q is not None:
+            q = q + sign * node.q
+        if node.input is not None:
+            u[node.input] += sign
+    return q, u
+
+
+def _point_rows(
+    s: Stamp, layout: _Layout, c: int, car: Car, points_m: list[float], quirk: bool
+) -> list[Row]:
+    """Body acceleration at the c.g., above each suspension and at ``points_m``; then the
+    c.g. heave and pitch accelerations."""
+    batch, n = s.mass.shape[:2]
+    m = s.input_stiffness.shape[2]
+    iz, ith = layout.bodies[c]
+    zero_n, zero_m = np.zeros((batch, n)), np.zeros(m)
+    point_list = [("center", 0.0)]
+    point_list += [(f"s{k + 1}", mt.position_m) for k, mt in enumerate(car.mounts)]
+    point_list += [(f"x{x:+g}m", float(x)) for x in points_m]
+    rows: list[Row] = []
+    for loc, x in point_list:
+        ya, yv = np.zeros((batch, n)), np.zeros((batch, n))
         ya[:, iz] = 1.0
-        rows.append(
-            (OutputInfo("heave_acceleration", c, "center", 0.0), zero_n, zero_n, ya, zero_m, zero_m)
-        )
-        ya = np.zeros((batch, n))
         if ith is not None:
-            ya[:, ith] = 1.0
-        rows.append(
-            (OutputInfo("pitch_acceleration", c, "center", 0.0), zero_n, zero_n, ya, zero_m, zero_m)
-        )
-        for k, mount in enumerate(car.mounts):
-            loc, x = f"s{k + 1}", mount.position_m
-            body = np.zeros((batch, n))
-            body[:, iz] = 1.0
-            if ith is not None:
-                body[:, ith] = x
-            w = np.zeros(n_in)
-            w[j0 + k] = -1.0
-            iu = module_index[c][k]
-            if iu is None:
-                rows.append((OutputInfo("gap", c, loc, x), body, zero_n, zero_n, w, zero_m))
-                rows.append((OutputInfo("stroke", c, loc, x), body, zero_n, zero_n, w, zero_m))
-                rows.append(
-                    (
-                        OutputInfo("module_acceleration", c, loc, x),
-                        zero_n,
-                        zero_n,
-                        body,
-                        zero_m,
-                        zero_m,
-                    )
-                )
-            else:
-                mod = np.zeros((batch, n))
-                mod[:, iu] = 1.0
-                rows.append((OutputInfo("gap", c, loc, x), mod, zero_n, zero_n, w, zero_m))
-                rows.append(
-                    (OutputInfo("stroke", c, loc, x), body - mod, zero_n, zero_n, zero_m, zero_m)
-                )
-                rows.append(
-                    (
-                        OutputInfo("module_acceleration", c, loc, x),
-                        zero_n,
-                        zero_n,
-                        mod,
-                        zero_m,
-                        zero_m,
-                    )
-                )
-        j0 += car.n_suspensions
+            ya[:, ith] = x
+            if quirk and x != 0.0:
+                # theta''_printed = theta'' + (C_abs q')_theta / I  (moment of B_a removed)
+                yv += x * s.absolute_damping[:, ith, :] / s.mass[:, ith, ith][:, None]
+        elif x != 0.0:
+            raise GuidewayValueError(
+                "points_m", list(points_m), "a heave-only car has no pitch: points must be at x = 0"
+            )
+        rows.append((OutputInfo("acceleration", c, loc, x), zero_n, yv, ya, zero_m, zero_m))
+    heave, pitch = np.zeros((batch, n)), np.zeros((batch, n))
+    heave[:, iz] = 1.0
+    if ith is not None:
+        pitch[:, ith] = 1.0
+    rows.append(
+        (OutputInfo("heave_acceleration", c, "center", 0.0), zero_n, zero_n, heave, zero_m, zero_m)
+    )
+    rows.append(
+        (OutputInfo("pitch_acceleration", c, "center", 0.0), zero_n, zero_n, pitch, zero_m, zero_m)
+    )
+    return rows
 
-    pads = np.array(
-        [m.pad_length_m or 0.0 for car in template.cars for m in car.mounts], dtype=float
-    )
+
+def _mount_rows(s: Stamp, layout: _Layout, c: int, car: Car) -> list[Row]:
+    """Per suspension: ``gap`` (contact node - guideway), ``stroke`` (body - the node under
+    it) and ``module_acceleration`` (the contact node), read at the topology's nodes."""
+    batch, n = s.mass.shape[:2]
+    m = s.input_stiffness.shape[2]
+    zero_n, zero_m = np.zeros((batch, n)), np.zeros(m)
+    rows: list[Row] = []
+    for k, mount in enumerate(car.mounts):
+        loc, x = f"s{k + 1}", mount.position_m
+        topology, nodes = layout.topologies[c][k], layout.nodes[c][k]
+        contact = topology.contact(nodes)
+        gap_q, gap_u = _difference(contact, nodes.guideway, n, m)
+        stroke_q, stroke_u = _difference(nodes.body, topology.below_body(nodes), n, m)
+        acc_q, _ = _difference(contact, INERTIAL, n, m)
+        wide = lambda v: np.broadcast_to(v, (batch, n))  # noqa: E731
+        rows.append((OutputInfo("gap", c, loc, x), wide(gap_q), zero_n, zero_n, gap_u, zero_m))
+        rows.append(
+            (OutputInfo("stroke", c, loc, x), wide(stroke_q), zero_n, zero_n, stroke_u, zero_m)
+        )
+        rows.append(
+            (
+                OutputInfo("module_acceleration", c, loc, x),
+                zero_n,
+                zero_n,
+                wide(acc_q),
+                zero_m,
+                zero_m,
+            )
+        )
+    return rows
+
+
+def assemble(
+    vehicles: Car | Train | Sequence[Car | Train],
+    *,
+    points_m: Sequence[float] = (),
+    model_i_pitch_quirk: bool = False,
+) -> LinearModel:
+    """Equations (1)-(2) for one vehicle or a batch of vehicles of one structure.
+
+    Each suspension's topology (:mod:`guideway.models.topologies`) stamps its elements into
+    the matrices and names the nodes its outputs are read at; the cars add their bodies.
+
+    Parameters
+    ----------
+    vehicles
+        A car, a train, or a sequence of them that share one structure (same cars,
+        suspension positions, model topology and pads; element values may differ).
+    points_m
+        Extra body points [m from each car's c.g.] at which to report acceleration, besides
+        the c.g. (``center``) and the point above each suspension (``s1``..``sN``).
+    model_i_pitch_quirk
+        Reproduce the published Model I point accelerations (see module docstring).
+    """
+    points = [check_finite(f"points_m[{i}]", x) for i, x in enumerate(points_m)]
+    template, train_cars = _batch(vehicles)
+    layout = _Layout.of(template)
+    n_in = sum(car.n_suspensions for car in template.cars)
+    s = Stamp(len(train_cars), layout.n_dof, n_in)
+    s.translation[[i for i, lab in enumerate(layout.dof_labels) if not lab.endswith("pitch")]] = 1
+    rows: list[Row] = []
+    for c in range(template.n_cars):
+        iz, ith = layout.bodies[c]
+        s.mass[:, iz, iz] = [tc[c].sprung_mass for tc in train_cars]
+        if ith is not None:
+            s.mass[:, ith, ith] = [tc[c].pitch_inertia for tc in train_cars]
+        for k, topology in enumerate(layout.topologies[c]):
+            topology.stamp(s, layout.nodes[c][k], _elements(train_cars, c, k, topology))
+    for c, car in enumerate(template.cars):
+        quirk = model_i_pitch_quirk and layout.bodies[c][1] is not None
+        quirk = quirk and any(t.magnets_on_body for t in layout.topologies[c])
+        rows += _point_rows(s, layout, c, car, points, quirk) + _mount_rows(s, layout, c, car)
+    pads = [m.pad_length_m or 0.0 for car in template.cars for m in car.mounts]
     return LinearModel(
-        mass=mass,
-        damping=damping,
-        stiffness=stiffness,
-        absolute_damping=absolute,
-        input_stiffness=k_g,
-        input_damping=c_g,
-        input_self_stiffness=k_gg,
-        input_self_damping=c_gg,
-        translation=translation,
+        mass=s.mass, damping=s.damping, stiffness=s.stiffness,
+        absolute_damping=s.absolute_damping, input_stiffness=s.input_stiffness,
+        input_damping=s.input_damping, input_self_stiffness=s.input_self_stiffness,
+        input_self_damping=s.input_self_damping, translation=s.translation,
         input_positions_m=np.array(template.input_positions_m(), dtype=float),
-        pad_lengths_m=pads,
-        y_q=np.stack([r[1] for r in rows], axis=1),
-        y_v=np.stack([r[2] for r in rows], axis=1),
-        y_a=np.stack([r[3] for r in rows], axis=1),
-        w_u=np.stack([r[4] for r in rows], axis=0),
-        w_v=np.stack([r[5] for r in rows], axis=0),
-        outputs=tuple(r[0] for r in rows),
-        dof_labels=tuple(dof_labels),
-        n_cars=template.n_cars,
-    )
+        pad_lengths_m=np.array(pads, dtype=float),
+        y_q=np.stack([r[1] for r in rows], axis=1), y_v=np.stack([r[2] for r in rows], axis=1),
+        y_a=np.stack([r[3] for r in rows], axis=1), w_u=np.stack([r[4] for r in rows], axis=0),
+        w_v=np.stack([r[5] for r in rows], axis=0), outputs=tuple(r[0] for r in rows),
+        dof_labels=layout.dof_labels, n_cars=template.n_cars,
+    )  # fmt: skip

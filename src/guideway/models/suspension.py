@@ -1,4 +1,4 @@
-"""Suspension models I-IV of [NMI92 §2.2, Table 2.1, App. A1] as one parameter family.
+"""Suspensions as parameter objects: the design view and the physical view [NMI92 §2.2].
 
 Two views of the same suspension:
 
@@ -8,8 +8,11 @@ Two views of the same suspension:
   module mass [kg]) for one suspension or for a car's total.
 
 ``SuspensionDesign.to_physical(m_s)`` and ``Suspension.to_design(m_s)`` convert between
-them (exact inverses). The definitions, with ``m_s`` the sprung (body) mass carried, are
-(docs/models.md §2, established)::
+them (exact inverses). What a model has, how it is checked and converted, and what it adds
+to the equations of motion is its *topology* (:mod:`guideway.models.topologies`): Models
+I-IV of [NMI92 Table 2.1] are built in, others are registered with
+:func:`guideway.models.topologies.register`. For Models I-IV, with ``m_s`` the sprung
+(body) mass carried (docs/models.md §2, established)::
 
     omega_s^2 = K_s / m_s                zeta_s = B_s / (2 sqrt(K_s m_s))
     omega_u^2 = K_u / (m_u + m_s)        zeta_u = B_u / (2 sqrt(K_u m_u))
@@ -26,20 +29,20 @@ Model I (EDS, magnets on the body): body --(K_s, B_s)-- guideway, absolute dampe
 on the body. Models II-IV: body --(K_s, B_s)-- magnet module m_u --(K_u, B_u)-- guideway,
 absolute damper B_a on the module. Model II: B_u = B_a = 0; Model III: B_a = 0;
 Model IV: all present.
+
+The named fields are those of Models I-IV; a registered topology's other parameters are
+carried in ``extra`` (name -> value).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
-import math
+from collections.abc import Iterator, Mapping
+from typing import Any
 
-from guideway.errors import (
-    GuidewayValueError,
-    check_in_range,
-    check_nonnegative,
-    check_positive,
-)
+from guideway.errors import GuidewayValueError, check_positive
+from guideway.models.topologies import MAX_DAMPING_RATIO, Topology, lookup
 
 __all__ = [
     "MAX_DAMPING_RATIO",
@@ -47,9 +50,6 @@ __all__ = [
     "SuspensionDesign",
     "SuspensionModel",
 ]
-
-#: Largest damping ratio accepted (beyond it the "ratio" no longer describes a design).
-MAX_DAMPING_RATIO = 10.0
 
 
 class SuspensionModel(enum.StrEnum):
@@ -77,8 +77,80 @@ class SuspensionModel(enum.StrEnum):
         raise GuidewayValueError(field, value, "must be one of 'I', 'II', 'III', 'IV'")
 
 
-def _check_ratio(field: str, value: float) -> float:
-    return check_in_range(field, value, 0.0, MAX_DAMPING_RATIO)
+class Extra(Mapping[str, float]):
+    """An immutable, hashable name -> value mapping (a topology's further parameters)."""
+
+    __slots__ = ("_items",)
+
+    def __init__(self, items: Mapping[str, float] | None = None) -> None:
+        if items is not None and not isinstance(items, Mapping):
+            raise GuidewayValueError("extra", items, "must be a mapping of name -> value")
+        self._items = dict(items or {})
+
+    def __getitem__(self, key: str) -> float:
+        return self._items[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return hash(frozenset(self._items.items()))
+
+    def __repr__(self) -> str:
+        return repr(self._items)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Extra, (self._items,))
+
+
+def _model(value: object) -> tuple[SuspensionModel | str, Topology]:
+    topology = lookup(value)
+    name = topology.name
+    return (SuspensionModel(name) if name in SuspensionModel.__members__ else name), topology
+
+
+def _validate(obj: Any, fields: tuple[str, ...], own: Mapping[str, Any], check: Any) -> None:
+    """Set ``obj``'s model, fields and extra from its topology's checks: named fields the
+    model does not have must keep their default; extra names must be the model's."""
+    model, topology = _model(obj.model)
+    object.__setattr__(obj, "model", model)
+    extra = Extra(obj.extra)
+    for name in extra:
+        if name in fields or name not in own:
+            raise GuidewayValueError(
+                f"extra.{name}", extra[name],
+                f"is not a further parameter of Model {model}; its parameters: "
+                + ", ".join(own),
+            )  # fmt: skip
+    defaults = {f.name: f.default for f in dataclasses.fields(obj)}
+    for name in fields:
+        value = getattr(obj, name)
+        if name not in own and value != defaults[name]:
+            raise topology.absent(name, value)
+    checked = check(topology, {**{n: getattr(obj, n) for n in fields}, **extra})
+    for name, value in checked.items():
+        if name in fields:
+            object.__setattr__(obj, name, value)
+    object.__setattr__(obj, "extra", Extra({n: checked[n] for n in own if n not in fields}))
+
+
+_DESIGN_FIELDS = ("f_s_hz", "zeta_s", "zeta_a", "f_u_hz", "zeta_u", "mass_ratio")
+_ELEMENT_FIELDS = (
+    "secondary_stiffness",
+    "secondary_damping",
+    "absolute_damping",
+    "magnet_mass",
+    "magnetic_stiffness",
+    "magnetic_damping",
+)
+
+
+def _split(values: Mapping[str, Any], fields: tuple[str, ...]) -> dict[str, Any]:
+    named = {k: v for k, v in values.items() if k in fields and v is not None}
+    return {**named, "extra": {k: v for k, v in values.items() if k not in fields}}
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -88,7 +160,7 @@ class SuspensionDesign:
     Parameters
     ----------
     model
-        Suspension model I-IV.
+        Suspension model: I-IV, or the name of a registered topology.
     f_s_hz
         Secondary (Model I: the only) suspension frequency ``omega_s/2pi`` [Hz].
     zeta_s
@@ -102,82 +174,51 @@ class SuspensionDesign:
         Magnetic damping ratio ``B_u/(2 sqrt(K_u m_u))`` [-]; must be 0 for Model II.
     mass_ratio
         Unsprung mass ratio ``m_u/(m_s+m_u)`` [-], in (0, 1); Models II-IV only.
+    extra
+        Further design parameters of a registered topology (name -> value).
     """
 
-    model: SuspensionModel
+    model: SuspensionModel | str
     f_s_hz: float
     zeta_s: float = 0.0
     zeta_a: float = 0.0
     f_u_hz: float | None = None
     zeta_u: float = 0.0
     mass_ratio: float | None = None
+    extra: Mapping[str, float] = dataclasses.field(default_factory=Extra)
 
     def __post_init__(self) -> None:
-        model = SuspensionModel.parse(self.model)
-        object.__setattr__(self, "model", model)
-        object.__setattr__(self, "f_s_hz", check_positive("f_s_hz", self.f_s_hz))
-        object.__setattr__(self, "zeta_s", _check_ratio("zeta_s", self.zeta_s))
-        object.__setattr__(self, "zeta_a", _check_ratio("zeta_a", self.zeta_a))
-        object.__setattr__(self, "zeta_u", _check_ratio("zeta_u", self.zeta_u))
-        if model is SuspensionModel.I:
-            for name in ("f_u_hz", "mass_ratio"):
-                if getattr(self, name) is not None:
-                    raise GuidewayValueError(
-                        name, getattr(self, name), "must be unset for Model I (no magnet module)"
-                    )
-            if self.zeta_u != 0.0:
-                raise GuidewayValueError("zeta_u", self.zeta_u, "must be 0 for Model I")
-            return
-        if self.f_u_hz is None:
-            raise GuidewayValueError("f_u_hz", None, f"is required for Model {model}")
-        if self.mass_ratio is None:
-            raise GuidewayValueError("mass_ratio", None, f"is required for Model {model}")
-        object.__setattr__(self, "f_u_hz", check_positive("f_u_hz", self.f_u_hz))
-        object.__setattr__(
-            self,
-            "mass_ratio",
-            check_in_range("mass_ratio", self.mass_ratio, 0.0, 1.0, low_open=True),
-        )
-        if self.mass_ratio is not None and self.mass_ratio >= 1.0:
-            raise GuidewayValueError("mass_ratio", self.mass_ratio, "must be in (0, 1)")
-        if model is SuspensionModel.II and self.zeta_u != 0.0:
-            raise GuidewayValueError(
-                "zeta_u", self.zeta_u, "must be 0 for Model II (no magnetic damping); use Model III"
-            )
-        if model in (SuspensionModel.II, SuspensionModel.III) and self.zeta_a != 0.0:
-            raise GuidewayValueError(
-                "zeta_a",
-                self.zeta_a,
-                f"must be 0 for Model {model} (no absolute damper); use Model IV",
-            )
+        own = {p.name: p for p in lookup(self.model).design_parameters}
+        _validate(self, _DESIGN_FIELDS, own, Topology.check_design)
+
+    @classmethod
+    def from_parameters(
+        cls, model: SuspensionModel | str, values: Mapping[str, float | None]
+    ) -> SuspensionDesign:
+        """A design from a flat name -> value mapping (named fields and extra ones)."""
+        return cls(model=model, **_split(values, _DESIGN_FIELDS))
+
+    @property
+    def topology(self) -> Topology:
+        """The model's topology (:mod:`guideway.models.topologies`)."""
+        return lookup(self.model)
+
+    def parameters(self) -> dict[str, float | None]:
+        """Every design parameter of the model by name (named fields and extra)."""
+        own = self.topology.design_parameters
+        values = {n: getattr(self, n) for n in _DESIGN_FIELDS}
+        return {p.name: values[p.name] if p.name in values else self.extra[p.name] for p in own}
+
+    def sprung_mass_from_total(self, total_mass_kg: float) -> float:
+        """The body mass ``m_s`` [kg] of a car of ``total_mass_kg`` (body + unsprung)."""
+        total = check_positive("total_mass_kg", total_mass_kg)
+        return total * self.topology.sprung_fraction(self.parameters())
 
     def to_physical(self, sprung_mass: float) -> Suspension:
         """Physical values for a body of ``sprung_mass`` [kg] carried by this suspension."""
         m_s = check_positive("sprung_mass", sprung_mass)
-        omega_s = 2.0 * math.pi * self.f_s_hz
-        k_s = omega_s**2 * m_s
-        b_s = 2.0 * self.zeta_s * math.sqrt(k_s * m_s)
-        if self.model is SuspensionModel.I:
-            return Suspension(
-                model=self.model,
-                secondary_stiffness=k_s,
-                secondary_damping=b_s,
-                absolute_damping=2.0 * self.zeta_a * math.sqrt(k_s * m_s),
-            )
-        assert self.f_u_hz is not None
-        assert self.mass_ratio is not None
-        m_u = self.mass_ratio / (1.0 - self.mass_ratio) * m_s
-        k_u = (2.0 * math.pi * self.f_u_hz) ** 2 * (m_u + m_s)
-        root = math.sqrt(k_u * m_u)
-        return Suspension(
-            model=self.model,
-            secondary_stiffness=k_s,
-            secondary_damping=b_s,
-            absolute_damping=2.0 * self.zeta_a * root,
-            magnet_mass=m_u,
-            magnetic_stiffness=k_u,
-            magnetic_damping=2.0 * self.zeta_u * root,
-        )
+        elements = self.topology.to_physical(self.parameters(), m_s)
+        return Suspension.from_parameters(self.model, elements)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -187,7 +228,8 @@ class Suspension:
     Parameters
     ----------
     model
-        Suspension model I-IV (fixes the topology; see the module docstring).
+        Suspension model: I-IV (fixes the topology; see the module docstring), or the name
+        of a registered topology.
     secondary_stiffness
         ``K_s`` [N/m]: body to module (Model I: body to guideway).
     secondary_damping
@@ -200,84 +242,64 @@ class Suspension:
         ``K_u`` [N/m], module to guideway (0 for Model I).
     magnetic_damping
         ``B_u`` [N s/m], module to guideway (0 for Models I and II).
+    extra
+        Further elements of a registered topology (name -> SI value).
     """
 
-    model: SuspensionModel
-    secondary_stiffness: float
+    model: SuspensionModel | str
+    secondary_stiffness: float = 0.0
     secondary_damping: float = 0.0
     absolute_damping: float = 0.0
     magnet_mass: float = 0.0
     magnetic_stiffness: float = 0.0
     magnetic_damping: float = 0.0
+    extra: Mapping[str, float] = dataclasses.field(default_factory=Extra)
 
     def __post_init__(self) -> None:
-        model = SuspensionModel.parse(self.model)
-        object.__setattr__(self, "model", model)
-        object.__setattr__(
-            self,
-            "secondary_stiffness",
-            check_positive("secondary_stiffness", self.secondary_stiffness),
-        )
-        for name in ("secondary_damping", "absolute_damping", "magnetic_damping"):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
-        if model.has_magnet_module:
-            object.__setattr__(self, "magnet_mass", check_positive("magnet_mass", self.magnet_mass))
-            object.__setattr__(
-                self,
-                "magnetic_stiffness",
-                check_positive("magnetic_stiffness", self.magnetic_stiffness),
-            )
-        else:
-            for name in ("magnet_mass", "magnetic_stiffness", "magnetic_damping"):
-                if getattr(self, name) != 0.0:
-                    raise GuidewayValueError(
-                        name, getattr(self, name), "must be 0 for Model I (no magnet module)"
-                    )
-        if model is SuspensionModel.II and self.magnetic_damping != 0.0:
-            raise GuidewayValueError(
-                "magnetic_damping", self.magnetic_damping, "must be 0 for Model II"
-            )
-        if model in (SuspensionModel.II, SuspensionModel.III) and self.absolute_damping != 0.0:
-            raise GuidewayValueError(
-                "absolute_damping", self.absolute_damping, f"must be 0 for Model {model}"
-            )
+        own = {p.name: p for p in lookup(self.model).element_parameters}
+        _validate(self, _ELEMENT_FIELDS, own, Topology.check_elements)
+
+    @classmethod
+    def from_parameters(
+        cls, model: SuspensionModel | str, values: Mapping[str, float]
+    ) -> Suspension:
+        """A suspension from a flat name -> SI value mapping (named fields and extra)."""
+        return cls(model=model, **_split(values, _ELEMENT_FIELDS))
+
+    @property
+    def topology(self) -> Topology:
+        """The model's topology (:mod:`guideway.models.topologies`)."""
+        return lookup(self.model)
+
+    def element(self, name: str) -> float:
+        """One element [SI] by name (0 for an element the model does not have)."""
+        if name in _ELEMENT_FIELDS:
+            return float(getattr(self, name))
+        return float(self.extra.get(name, 0.0))
+
+    def parameters(self) -> dict[str, float]:
+        """Every element of the model by name (named fields and extra)."""
+        return {p.name: self.element(p.name) for p in self.topology.element_parameters}
+
+    @property
+    def unsprung_mass(self) -> float:
+        """Mass [kg] carried besides the body (Models II-IV: the magnet module)."""
+        return self.topology.unsprung_mass(self.parameters())
 
     def share(self, n: int) -> Suspension:
         """One of ``n`` equal shares of this total (docs/models.md §3: every element / n)."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise GuidewayValueError("n_suspensions", n, "must be an integer >= 1")
-        return Suspension(
-            model=self.model,
-            secondary_stiffness=self.secondary_stiffness / n,
-            secondary_damping=self.secondary_damping / n,
-            absolute_damping=self.absolute_damping / n,
-            magnet_mass=self.magnet_mass / n,
-            magnetic_stiffness=self.magnetic_stiffness / n,
-            magnetic_damping=self.magnetic_damping / n,
+        return Suspension.from_parameters(
+            self.model, {k: v / n for k, v in self.parameters().items()}
         )
 
     def to_design(self, sprung_mass: float) -> SuspensionDesign:
         """Frequencies and damping ratios for a body of ``sprung_mass`` [kg] (inverse of
         :meth:`SuspensionDesign.to_physical`)."""
         m_s = check_positive("sprung_mass", sprung_mass)
-        k_s = self.secondary_stiffness
-        f_s = math.sqrt(k_s / m_s) / (2.0 * math.pi)
-        zeta_s = self.secondary_damping / (2.0 * math.sqrt(k_s * m_s))
-        if self.model is SuspensionModel.I:
-            return SuspensionDesign(
-                model=self.model,
-                f_s_hz=f_s,
-                zeta_s=zeta_s,
-                zeta_a=self.absolute_damping / (2.0 * math.sqrt(k_s * m_s)),
-            )
-        m_u, k_u = self.magnet_mass, self.magnetic_stiffness
-        root = 2.0 * math.sqrt(k_u * m_u)
-        return SuspensionDesign(
-            model=self.model,
-            f_s_hz=f_s,
-            zeta_s=zeta_s,
-            zeta_a=self.absolute_damping / root,
-            f_u_hz=math.sqrt(k_u / (m_u + m_s)) / (2.0 * math.pi),
-            zeta_u=self.magnetic_damping / root,
-            mass_ratio=m_u / (m_u + m_s),
+        values = self.topology.to_design(self.parameters(), m_s)
+        own = {p.name for p in self.topology.design_parameters}
+        return SuspensionDesign.from_parameters(
+            self.model, {k: v for k, v in values.items() if k in own}
         )

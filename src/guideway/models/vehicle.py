@@ -171,8 +171,9 @@ class Car:
         Give the mass either as ``sprung_mass`` [kg] (the body ``m_s``, which ``f_s`` and
         ``zeta_s`` refer to) or as ``total_mass_kg`` (body plus magnet modules, ``m_s + m_u``):
         then ``m_s = total (1 - mass_ratio)`` with the design's mass ratio ``m_u/(m_s + m_u)``
-        (Model I has no modules: ``m_s = total``). The weight ``W`` of the flexible-guideway
-        scale ``y*`` is always the total mass times ``g`` (:attr:`total_mass`).
+        (Model I has no modules: ``m_s = total``; other topologies: their
+        :meth:`~guideway.models.topologies.Topology.sprung_fraction`). The weight ``W`` of the
+        flexible-guideway scale ``y*`` is always the total mass times ``g`` (:attr:`total_mass`).
         """
         if not isinstance(design, SuspensionDesign):
             raise GuidewayValueError("design", design, "must be a SuspensionDesign")
@@ -184,8 +185,7 @@ class Car:
                 "(body + magnet modules, kg; converted with the design's mass_ratio)",
             )
         if total_mass_kg is not None:
-            total = check_positive("total_mass_kg", total_mass_kg)
-            sprung_mass = total * (1.0 - (design.mass_ratio or 0.0))
+            sprung_mass = design.sprung_mass_from_total(total_mass_kg)
         assert sprung_mass is not None
         positions = [check_finite("positions_m", x) for x in positions_m]
         if not positions:
@@ -229,13 +229,13 @@ class Car:
         return self.pitch_inertia is not None
 
     @property
-    def models(self) -> tuple[SuspensionModel, ...]:
+    def models(self) -> tuple[SuspensionModel | str, ...]:
         return tuple(m.suspension.model for m in self.mounts)
 
     @property
     def total_mass(self) -> float:
-        """Body plus magnet modules [kg]."""
-        return self.sprung_mass + sum(m.suspension.magnet_mass for m in self.mounts)
+        """Body plus magnet modules (every suspension's unsprung mass) [kg]."""
+        return self.sprung_mass + sum(m.suspension.unsprung_mass for m in self.mounts)
 
     def mirrored(self) -> Car:
         """The same car turned end for end (``x -> -x``): driving it forward is driving the

@@ -80,9 +80,9 @@ def tradeoff_family(
     ratio is swept (one curve per ``family``), as in [NMI92 Fig. 3.1]."""
     rows = []
     geometry = NMI92_GEOMETRIES[1]
-    by_family: dict[bool, list[tuple[str, SuspensionDesign]]] = {}
+    by_family: dict[object, list[tuple[str, SuspensionDesign]]] = {}
     for fam, design in _family_designs(damping):
-        by_family.setdefault(design.model.has_magnet_module, []).append((fam, design))
+        by_family.setdefault(design.topology.structure, []).append((fam, design))
     for items in by_family.values():
         cars = [geometry.car(d) for _, d in items]
         res = RandomResponseSolver().solve(cars, speed_m_per_s=speed_m_per_s, roughness=roughness)

@@ -211,12 +211,13 @@ def response_table(
     for i in range(len(designs)):
         row = designs.iloc[i]
         design = design_from_row(row)
-        geometry = geometry_for(table, design.model, int(row["n_suspensions"]))
+        model = SuspensionModel.parse(design.model)
+        geometry = geometry_for(table, model, int(row["n_suspensions"]))
         cars.append(geometry.car(design))
         key = (
             geometry.name,
             int(row["n_suspensions"]),
-            design.model.has_magnet_module,
+            model.has_magnet_module,
             row["input"],
         )
         groups.setdefault(key, []).append(i)

@@ -22,7 +22,6 @@ SOLVERS_LIMIT_LINES = 60
 
 #: qualified name (module.Class.function) -> who is splitting it
 BEING_SPLIT: dict[str, str] = {
-    "guideway.models.equations.assemble": "reg",
     "guideway.solvers.moving_load.MovingLoadSolver.solve": "core",
     "guideway.solvers.periodic.PeriodicSteadyStateSolver.solve": "core",
     "guideway.solvers.random.RandomResponseSolver.solve": "core",

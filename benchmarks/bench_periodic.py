@@ -92,7 +92,7 @@ def main() -> None:
                 run = TimeDomainSolver(time_step_s=period / 400).solve(
                     car, profile=profile, speed_m_per_s=V, duration_s=N_PERIODS * period
                 )
-                rms = run.rms(start_s=(N_PERIODS - 1) * period)
+                rms = run.rms_over(start_s=(N_PERIODS - 1) * period)
                 t_td = time.perf_counter() - t0
                 td = np.concatenate([rms[q].values for q in ("acceleration", "gap")])
 

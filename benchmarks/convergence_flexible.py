@@ -91,12 +91,12 @@ def moving_force_rows() -> list[str]:
                 [MovingLoad(force_n=force)], guideway(n_modes), speed_m_per_s=V, duration_s=T,
                 points_m=[L / 2],
             )  # fmt: skip
-            t = res.time.values
+            t = res.history.time.values
             want = fryba_midspan(t, force)
-            got = res.deflection.values[:, 0]
+            got = res.history.deflection.values[:, 0]
             err = float(np.max(np.abs(got - want)) / np.max(np.abs(want)))
             label = "default" if step is None else "tightened"
-            rows.append(f"| moving force | {label} | {res.attrs['time_step_s'] * 1e3:.3g} | "
+            rows.append(f"| moving force | {label} | {res.time_step_s * 1e3:.3g} | "
                         f"{n_modes} | - | {err:.1e} |")  # fmt: skip
     return rows
 

@@ -22,11 +22,6 @@ SOLVERS_LIMIT_LINES = 60
 
 #: qualified name (module.Class.function) -> who is splitting it
 BEING_SPLIT: dict[str, str] = {
-    "guideway.solvers.moving_load.MovingLoadSolver.solve": "core",
-    "guideway.solvers.periodic.PeriodicSteadyStateSolver.solve": "core",
-    "guideway.solvers.random.RandomResponseSolver.solve": "core",
-    "guideway.solvers.time_domain.simulate": "core",
-    "guideway.solvers.quadrature.adaptive_band_integral": "core",
     "guideway.studies.sweeps.run_sweep": "perf",
     "guideway.io.runner.run_scenario": "magnets",
     "guideway.solvers.magnet_time_domain.simulate_ems_car": "magnets",

@@ -18,6 +18,7 @@ from guideway.metrics.ride import (
     third_octave_rms,
 )
 from guideway.models.beams import ContinuousBeam, Guideway, RayleighDamping, Span
+from guideway.models.linear_system import StateSpace
 from guideway.models.measured import MeasuredProfile
 from guideway.models.parameter_sets import (
     NMI92_ROUGHNESS,
@@ -25,7 +26,7 @@ from guideway.models.parameter_sets import (
     NMI92_STANDARD_GRAVITY,
     PH_TABLE_1,
 )
-from guideway.models.profiles import RandomRoughness
+from guideway.models.profiles import GuidewayProfile, RandomRoughness
 from guideway.models.span_profiles import (
     CamberProfile,
     CompositeProfile,
@@ -39,10 +40,10 @@ from guideway.models.vehicle import Car, SuspensionMount, Train, uniform_positio
 from guideway.solvers.coupled import CoupledResponse, CoupledSolver
 from guideway.solvers.frequency import FrequencyResponseSolver
 from guideway.solvers.modal import heave_pitch_phase, modal_analysis
-from guideway.solvers.moving_load import MovingLoad, MovingLoadSolver
+from guideway.solvers.moving_load import MovingLoad, MovingLoadResponse, MovingLoadSolver
 from guideway.solvers.periodic import PeriodicResponse, PeriodicSteadyStateSolver
 from guideway.solvers.random import RandomResponse, RandomResponseSolver
-from guideway.solvers.results import in_g, select_location
+from guideway.solvers.results import SolverResult, in_g, select_location
 from guideway.solvers.time_domain import TimeDomainSolver, TimeResponse
 from guideway.studies.tolerance import tolerable_amplitude
 
@@ -61,11 +62,13 @@ __all__ = [
     "CoupledSolver",
     "FrequencyResponseSolver",
     "Guideway",
+    "GuidewayProfile",
     "GuidewayValueError",
     "HarmonicProfile",
     "MeasuredProfile",
     "MissingDependencyError",
     "MovingLoad",
+    "MovingLoadResponse",
     "MovingLoadSolver",
     "PeriodicResponse",
     "PeriodicSteadyStateSolver",
@@ -77,7 +80,9 @@ __all__ = [
     "ResourceLimitError",
     "ScenarioError",
     "SolverError",
+    "SolverResult",
     "Span",
+    "StateSpace",
     "StepProfile",
     "Suspension",
     "SuspensionDesign",

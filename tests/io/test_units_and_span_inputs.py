@@ -88,7 +88,7 @@ def _random_response():
 
 def test_psd_and_band_datasets_say_what_they_hold():
     res = _random_response()
-    psd = res.psd([1.0, 2.0])
+    psd = res.psd_at([1.0, 2.0])
     assert psd.attrs["quantity"] == "psd"
     assert psd.acceleration.attrs["units"] == "(m/s^2)^2/Hz"
     assert psd.gap.attrs["units"] == "(m)^2/Hz"
@@ -107,7 +107,7 @@ def test_values_in_g_are_labelled_g():
     assert ds.gap.attrs["units"] == "m"  # untouched
     assert ds.pitch_acceleration.attrs["units"] == res.rms.pitch_acceleration.attrs["units"]
     np.testing.assert_allclose(ds.gap, res.rms.gap)
-    psd = gw.in_g(res.psd([1.0]), 9.80)
+    psd = gw.in_g(res.psd_at([1.0]), 9.80)
     assert psd.acceleration.attrs["units"] == "g^2/Hz"
     with pytest.raises(gw.GuidewayValueError, match="units"):
         gw.in_g(res.rms.gap)

@@ -48,7 +48,7 @@ def test_weighted_rms_by_a_plain_grid_integral():
     )
     ms, _, _ = weighted_mean_square(r, "Wk")
     f = np.geomspace(0.5, 80.0, 200_001)
-    psd = r.psd(f)["acceleration"].values  # (nf, point)
+    psd = r.psd_at(f)["acceleration"].values  # (nf, point)
     grid = np.trapezoid(psd * frequency_weighting("Wk", f)[:, None] ** 2, f, axis=0)
     np.testing.assert_allclose(ms[0, 0], grid, rtol=1e-5)
 

@@ -109,10 +109,18 @@ def test_rational_and_state_space_forms_agree(name):
     np.testing.assert_allclose(
         np.abs(np.polyval(num, s) / np.polyval(den, s)), w.magnitude(f), rtol=1e-9
     )
-    a, b, c, d = w.state_space()
+    ss = w.state_space()
+    a, b, c, d = ss.a[0], ss.b[0, :, 0], ss.c[0, 0], ss.d[0, 0, 0]
     h = np.array([c @ np.linalg.solve(si * np.eye(a.shape[0]) - a, b) + d for si in s])
     np.testing.assert_allclose(np.abs(h), w.magnitude(f), rtol=1e-7)
-    assert np.all(np.linalg.eigvals(a).real < 0)
+    np.testing.assert_allclose(ss.frequency_response(f)[0, :, 0, 0], w.response(f), rtol=1e-7)
+    assert np.all(ss.poles().real < 0)
+    with pytest.warns(DeprecationWarning, match="unpacking a StateSpace"):
+        a_old, b_old, c_old, d_old = ss  # the tuple form of earlier versions
+    np.testing.assert_array_equal(a_old, a)
+    np.testing.assert_array_equal(b_old, b)
+    np.testing.assert_array_equal(c_old, c)
+    assert d_old == d
 
 
 @pytest.mark.parametrize("name", ["Wk", "Wb", "Wd", "Wf"])

@@ -48,7 +48,7 @@ def test_per_mode_ratios_drive_the_modal_equations():
         [MovingLoad(force_n=force)], Guideway(beam=beam, n_beams=1), speed_m_per_s=v,
         duration_s=length / v, points_m=[12.5],
     )  # fmt: skip
-    t = res.time.values
+    t = res.history.time.values
     want = np.zeros_like(t)
     for m in range(1, 5):
         w, z = modes.omega[m - 1], ratios[m - 1]
@@ -64,13 +64,15 @@ def test_per_mode_ratios_drive_the_modal_equations():
         eta = (a * np.sin(big_w * t) + b * np.cos(big_w * t)
                + np.exp(-z * w * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t)))  # fmt: skip
         want += eta * math.sqrt(2.0) * math.sin(m * math.pi / 2)
-    np.testing.assert_allclose(res.deflection.values[:, 0], want, atol=1e-6 * np.abs(want).max())
+    np.testing.assert_allclose(
+        res.history.deflection.values[:, 0], want, atol=1e-6 * np.abs(want).max()
+    )
     # and the ratios matter: one ratio for all modes gives a different history
     uniform = MovingLoadSolver(time_step_s=length / v / 20_000).solve(
         [MovingLoad(force_n=force)], Guideway(beam=ContinuousBeam(span=SPAN, n_modes=4), n_beams=1),
         speed_m_per_s=v, duration_s=length / v, points_m=[12.5],
     )  # fmt: skip
-    assert np.abs(uniform.deflection.values[:, 0] - want).max() > 1e-4 * np.abs(want).max()
+    assert np.abs(uniform.history.deflection.values[:, 0] - want).max() > 1e-4 * np.abs(want).max()
 
 
 def test_bad_beam_damping():

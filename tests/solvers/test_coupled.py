@@ -48,7 +48,7 @@ def test_uncoupled_run_equals_the_moving_load_solver():
     )
     # the coupled run's last step is shortened to end at its duration: compare the others
     got = res.history.deflection.values[:-1]
-    want = ref.deflection.values[: got.shape[0]]
+    want = ref.history.deflection.values[: got.shape[0]]
     np.testing.assert_allclose(got, want, atol=1e-4 * np.abs(want).max())
 
 
@@ -67,7 +67,7 @@ def test_a_very_stiff_guideway_is_the_rigid_one():
     rigid = TimeDomainSolver(time_step_s=1e-4).solve(
         car, profile=camber, speed_m_per_s=V, duration_s=float(hist.time[-1]), start_m=start
     )
-    rms_rigid = rigid.rms(start_s=t0, end_s=t0 + 0.2).acceleration.values
+    rms_rigid = rigid.rms_over(start_s=t0, end_s=t0 + 0.2).acceleration.values
     np.testing.assert_allclose(rms_flex, rms_rigid, rtol=5e-3)
 
 
@@ -186,9 +186,9 @@ def test_mirror_symmetry_of_a_symmetric_load_pattern_on_a_symmetric_beam():
     left = solver.solve([MovingLoad(force_n=f, position_m=length - x, length_m=3.75) for f, x in pattern], guideway,
                         speed_m_per_s=-V, duration_s=0.6, points_m=[length - 7.0, length - 12.5, length - 31.0])  # fmt: skip
     np.testing.assert_allclose(
-        right.deflection.values,
-        left.deflection.values,
-        atol=1e-9 * np.abs(right.deflection.values).max(),
+        right.history.deflection.values,
+        left.history.deflection.values,
+        atol=1e-9 * np.abs(right.history.deflection.values).max(),
     )
 
 
@@ -201,7 +201,7 @@ def test_moving_load_solver_takes_loads_then_guideway_and_warns_on_the_old_order
     new = MovingLoadSolver(time_step_s=1e-3).solve(loads, guideway, **kwargs)
     with pytest.warns(DeprecationWarning, match=r"solve\(loads, guideway"):
         old = MovingLoadSolver(time_step_s=1e-3).solve(guideway, loads, **kwargs)
-    np.testing.assert_array_equal(new.deflection.values, old.deflection.values)
+    np.testing.assert_array_equal(new.history.deflection.values, old.history.deflection.values)
     with pytest.raises(GuidewayValueError, match="guideway"):
         MovingLoadSolver().solve(loads, "not a guideway", **kwargs)
     with pytest.raises(GuidewayValueError, match="loads"):

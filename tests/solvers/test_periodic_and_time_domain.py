@@ -46,7 +46,7 @@ def test_periodic_and_time_domain_reach_the_same_steady_state(profile, design, n
     run = TimeDomainSolver(time_step_s=period / 1000).solve(
         car, profile=profile, speed_m_per_s=V, duration_s=30 * period
     )
-    rms = run.rms(start_s=29 * period, end_s=30 * period)
+    rms = run.rms_over(start_s=29 * period, end_s=30 * period)
     for name in ("acceleration", "gap", "stroke", "module_acceleration"):
         np.testing.assert_allclose(rms[name].values, periodic.rms[name].values, rtol=5e-3)
         np.testing.assert_allclose(rms[name].values, periodic.rms[name].values, rtol=2e-4)
@@ -120,7 +120,7 @@ def test_sinusoidal_profile_steady_amplitude_equals_frequency_response(wavelengt
         car, profile=profile, speed_m_per_s=V, duration_s=max(15.0, 30 * period)
     )
     end = float(run.history.time[-1])
-    peak = run.peak(start_s=end - period)
+    peak = run.peak_over(start_s=end - period)
     for name in ("acceleration", "gap"):
         np.testing.assert_allclose(peak[name].values, 0.01 * np.abs(h[name].values[0]), rtol=1e-3)
     periodic = PeriodicSteadyStateSolver().solve(car, profile=profile, speed_m_per_s=V)
@@ -139,14 +139,16 @@ def test_time_history_of_the_periodic_solver_matches_a_long_run(profile):
     hist = periodic.time_history(1000)
     # the one-period history has the RMS of the harmonic sum
     for name in ("acceleration", "gap"):
-        np.testing.assert_allclose(hist.rms()[name].values, periodic.rms[name].values, rtol=1e-4)
+        np.testing.assert_allclose(hist.rms[name].values, periodic.rms[name].values, rtol=1e-4)
     run = TimeDomainSolver(time_step_s=period / 1000).solve(
         car, profile=profile, speed_m_per_s=V, duration_s=40 * period
     )
     last = run.window(39 * period, 40 * period)
     for name in ("acceleration", "gap"):
         np.testing.assert_allclose(
-            run.peak(39 * period)[name].values, periodic.peak(1000)[name].values, rtol=1e-6
+            run.peak_over(39 * period)[name].values,
+            periodic.peak_sampled(1000)[name].values,
+            rtol=1e-6,
         )
         np.testing.assert_allclose(
             last[name].values, hist.history[name].values, atol=1e-6 * float(abs(last[name]).max())

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 import guideway as gw
 from guideway.errors import SolverError
 from guideway.models.equations import assemble
-from guideway.solvers.random import _velocity_state_space, band_mean_square
+from guideway.models.linear_system import velocity_state_space
+from guideway.solvers.random import band_mean_square
 from guideway.solvers.small_systems import (
     characteristic_polynomial,
     poles_and_residues,
@@ -33,7 +34,8 @@ def _sorted(poles, residues):
 
 def _state_space(cars):
     model = assemble(cars)
-    return model, _velocity_state_space(model, np.arange(len(cars)))
+    ss = velocity_state_space(model, np.arange(len(cars)))
+    return model, (ss.a, ss.b[..., 0], ss.c, ss.d[..., 0])
 
 
 @settings(max_examples=60, deadline=None)

@@ -129,7 +129,7 @@ def test_rms_integrators_equal_adaptive_quadrature(design, method):
     for quantity, dim in (("acceleration", "point"), ("gap", "suspension")):
 
         def psd(f: float, quantity: str = quantity, dim: str = dim) -> float:
-            return float(res.psd([f])[quantity].isel({dim: 0})[0])
+            return float(res.psd_at([f])[quantity].isel({dim: 0})[0])
 
         expected = _quad_rms(psd, poles_hz)
         assert float(res.rms[quantity].isel({dim: 0})) == pytest.approx(expected, rel=1e-6)
@@ -144,7 +144,7 @@ def test_adaptive_integrator_on_a_delayed_two_suspension_car(two_suspension_mode
     for k, loc in enumerate(("center", "s1", "s2")):
 
         def psd(f: float, k: int = k) -> float:
-            return float(res.psd([f])["acceleration"].isel(point=k)[0])
+            return float(res.psd_at([f])["acceleration"].isel(point=k)[0])
 
         assert float(res.rms.acceleration.isel(point=k)) == pytest.approx(
             _quad_rms(psd, poles_hz), rel=1e-6

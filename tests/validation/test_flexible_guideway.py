@@ -115,7 +115,7 @@ def test_constant_force_crossing_a_span_equals_fryba():
     res = MovingLoadSolver(time_step_s=crossing / 20_000).solve(
         [MovingLoad(force_n=W)], guideway, speed_m_per_s=v, duration_s=crossing, points_m=[12.5]
     )
-    t = res.time.values
+    t = res.history.time.values
     rho, length = span.mass_per_length_kg_m, span.span_length_m
     defl = np.zeros_like(t)
     for m in range(1, modes.n_modes + 1):
@@ -135,7 +135,7 @@ def test_constant_force_crossing_a_span_equals_fryba():
             + np.exp(-z * w * t) * (c1 * np.cos(wd * t) + c2 * np.sin(wd * t))
         )
         defl += eta * math.sqrt(2.0) * math.sin(m * math.pi / 2)
-    got = res.deflection.values[:, 0]
+    got = res.history.deflection.values[:, 0]
     np.testing.assert_allclose(got, defl, atol=1e-6 * np.abs(defl).max())
 
 
@@ -197,9 +197,9 @@ def test_energy_balance_of_the_undamped_beam_under_a_prescribed_load():
     )  # fmt: skip
     modes = beam.modes()
     mass = modes.mass_per_length_kg_m * modes.length_m
-    eta = res.modal_displacement.values[:, 0, :]
-    eta_dot = res.modal_velocity.values[:, 0, :]
-    q = res.generalised_force.values[:, 0, :]
+    eta = res.history.modal_displacement.values[:, 0, :]
+    eta_dot = res.history.modal_velocity.values[:, 0, :]
+    q = res.history.generalised_force.values[:, 0, :]
     energy = 0.5 * mass * (eta_dot**2 + (modes.omega * eta) ** 2).sum(axis=1)
     power = (q * eta_dot).sum(axis=1)
     work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * 1e-4)])

@@ -128,7 +128,7 @@ def test_the_table_4_7_outlier_design_is_the_true_steady_state():
         car, profile=profile, speed_m_per_s=125.0, duration_s=150.0
     )
     end = float(run.history.time[-1])
-    rms = run.rms(start_s=end - period)
+    rms = run.rms_over(start_s=end - period)
     np.testing.assert_allclose(rms.acceleration.values, periodic.rms.acceleration.values, rtol=1e-4)
     printed = np.array([0.0076, 0.0034, 0.0070]) * 9.80  # front, center, rear
     got = periodic.rms.acceleration.values[[1, 0, 2]]

@@ -23,7 +23,7 @@ HEAVE_DESIGN = gw.SuspensionDesign(
 
 def _psd(car: gw.Car) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     res = RandomResponseSolver().solve(car, speed_m_per_s=V, roughness=ROUGH)
-    p = res.psd(F)
+    p = res.psd_at(F)
     front = gw.select_location(p, "acceleration", "front").values
     rear = gw.select_location(p, "acceleration", "rear").values
     center = gw.select_location(p, "acceleration", "center").values
@@ -72,7 +72,7 @@ def test_cg_acceleration_never_exceeds_the_one_dimensional_model(r2, n):
     car = PH.car(r2=r2, n_suspensions=n)
     one_d = gw.Car.heave_model(design=HEAVE_DESIGN, sprung_mass=PH.body_mass_kg)
     _, _, center = _psd(car)
-    ref = RandomResponseSolver().solve(one_d, speed_m_per_s=V, roughness=ROUGH).psd(F)
+    ref = RandomResponseSolver().solve(one_d, speed_m_per_s=V, roughness=ROUGH).psd_at(F)
     ref_c = gw.select_location(ref, "acceleration", "center").values
     assert np.all(center <= ref_c * (1 + 1e-12))
     assert np.any(center < 0.5 * ref_c)  # the wheelbase filter really acts
@@ -85,7 +85,7 @@ def test_contiguous_pads_give_the_same_cg_response_for_every_n():
         design=HEAVE_DESIGN, sprung_mass=PH.body_mass_kg, pad_length_m=PH.length_m
     )
     res = RandomResponseSolver().solve(single_pad, speed_m_per_s=V, roughness=ROUGH)
-    reference = gw.select_location(res.psd(F), "acceleration", "center").values
+    reference = gw.select_location(res.psd_at(F), "acceleration", "center").values
     for n in (2, 3, 6, 12):
         car = PH.car(r2=1.0, n_suspensions=n, pad_length_m=PH.length_m / n)
         _, _, center = _psd(car)

@@ -33,9 +33,9 @@ import numpy as np
 
 from guideway.errors import ResourceLimitError
 from guideway.models.equations import assemble
+from guideway.models.linear_system import vehicle_poles
 from guideway.solvers.coupled import default_time_step
 from guideway.solvers.periodic import PeriodicSteadyStateSolver
-from guideway.solvers.random import system_poles
 
 if TYPE_CHECKING:
     from guideway.io.scenario import Scenario
@@ -135,7 +135,7 @@ def estimate_run(sc: Scenario) -> RunEstimate:
     n = one.n_dof * cars  # degrees of freedom of the train (cars are identical)
     m = one.n_inputs * cars
     p = len(one.outputs) * cars
-    f_vehicle = float(np.abs(system_poles(one)).max()) / (2 * math.pi)
+    f_vehicle = float(np.abs(vehicle_poles(one)).max()) / (2 * math.pi)
     x_in = [xc + mount.position_m for xc in train.car_positions_m for mount in car.mounts]
     train_length = max(x_in) - min(x_in) + 2 * max(mt.pad_length_m or 0.0 for mt in car.mounts)
     speed = sc.operation.speed_m_per_s

@@ -31,6 +31,7 @@ import xarray as xr
 from guideway.errors import ScenarioError
 from guideway.io.scenario import CamberSection, RampSection, Scenario, StepSection
 from guideway.models.beams import Guideway
+from guideway.models.profiles import GuidewayProfile
 from guideway.models.spectra import sample_profile
 from guideway.models.vehicle import Train
 from guideway.solvers.coupled import CoupledResponse, CoupledSolver
@@ -51,14 +52,14 @@ __all__ = [
 class SummedProfile:
     """The sum of several profiles (elevation and gradient add)."""
 
-    def __init__(self, *parts: object) -> None:
+    def __init__(self, *parts: GuidewayProfile) -> None:
         self.parts = parts
 
     def elevation(self, x: np.ndarray) -> np.ndarray:
-        return np.asarray(sum(p.elevation(x) for p in self.parts), dtype=float)  # type: ignore[attr-defined]
+        return np.asarray(sum(p.elevation(x) for p in self.parts), dtype=float)
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
-        return np.asarray(sum(p.gradient(x) for p in self.parts), dtype=float)  # type: ignore[attr-defined]
+        return np.asarray(sum(p.gradient(x) for p in self.parts), dtype=float)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -101,7 +102,7 @@ class ScenarioResult:
         if self.coupled is not None:
             out["rms_coupled"] = self.coupled.rms
         if self.measured is not None:
-            out["rms_measured"] = self.measured.rms()
+            out["rms_measured"] = self.measured.rms
         return out
 
     def metrics(self) -> dict[str, float]:
@@ -170,7 +171,7 @@ def solve_scenario(sc: Scenario, *, store_history: bool = True) -> ScenarioResul
                 "profile", "measured", "a measured profile cannot be combined with [guideway]"
             )
         assert sc.guideway is not None
-        parts: list[object] = [] if periodic is None else [periodic]
+        parts: list[GuidewayProfile] = [] if periodic is None else [periodic]
         if roughness is not None:
             sample = roughness_sample(roughness, sc, vehicle, flexible)
             parts.append(sample)

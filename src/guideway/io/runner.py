@@ -160,7 +160,7 @@ def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSu
     elif result.periodic is not None:
         history = result.periodic.time_history()
         datasets["rms_periodic"] = computed["rms_periodic"]
-        datasets["peak_periodic"] = history.peak()
+        datasets["peak_periodic"] = history.peak
         if "rms_combined" in computed:
             datasets["rms_combined"] = computed["rms_combined"]
         written += write_dataset(
@@ -187,7 +187,7 @@ def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSu
             f"{run.time_step_s:.4g} s, the last {times[-1] - times[-2]:.4g} s"
         )
         datasets["rms_measured"] = computed["rms_measured"]
-        datasets["peak_measured"] = run.peak()
+        datasets["peak_measured"] = run.peak
         written += write_dataset(
             _finite("history_measured", run.history), out / "history_measured", formats
         )

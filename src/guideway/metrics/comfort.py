@@ -60,7 +60,7 @@ irregular, unpleasant, 4 extremely unpleasant (prolonged exposure harmful).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -69,9 +69,11 @@ import xarray as xr
 from guideway.errors import GuidewayValueError, check_positive
 from guideway.metrics.ride import third_octave_bands
 from guideway.metrics.weighting import FrequencyWeighting, get_weighting
+from guideway.models.linear_system import StateSpace, held_still_matrix, velocity_state_space
+from guideway.models.profiles import RandomRoughness
 from guideway.solvers.frequency import frequency_response_array
 from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
-from guideway.solvers.random import RandomResponse, _velocity_state_space, exact_applies
+from guideway.solvers.random import RandomResponse, exact_applies
 
 __all__ = [
     "EN12299_SCALE",
@@ -171,35 +173,20 @@ def sperling_wz(band_rms_m_per_s2: npt.ArrayLike, center_hz: npt.ArrayLike) -> F
 def _series_exact(
     response: RandomResponse, weighting: FrequencyWeighting, idx: list[int], bands: FloatArray
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    model = response.model
-    sel = np.arange(model.batch_size)
-    a1, b1, c1, d1 = _velocity_state_space(model, sel)
-    aw, bw, cw, dw = weighting.state_space()
-    nb, n1, nw = len(sel), a1.shape[1], aw.shape[0]
-    p = len(idx)
-    big = np.zeros((nb, p, n1 + nw, n1 + nw))
-    big[:, :, :n1, :n1] = a1[:, None]
-    big[:, :, n1:, :n1] = bw[None, None, :, None] * c1[:, idx][:, :, None, :]
-    big[:, :, n1:, n1:] = aw
-    bb = np.concatenate(
-        [np.broadcast_to(b1[:, None], (nb, p, n1)), bw[None, None] * d1[:, idx][..., None]], -1
-    )
-    cc = np.concatenate([dw * c1[:, idx], np.broadcast_to(cw, (nb, p, nw))], -1)
-    dd = dw * d1[:, idx]
-    flat = big.reshape(nb * p, n1 + nw, n1 + nw)
-    poles, vecs = np.linalg.eig(flat)
-    vinv = np.linalg.inv(vecs)
-    cond = np.abs(vecs).sum(axis=1).max(axis=1) * np.abs(vinv).sum(axis=1).max(axis=1)
-    good = (np.isfinite(cond) & (cond < 1e8)).reshape(nb, p).all(axis=1)
-    vb = (vinv @ bb.reshape(nb * p, -1)[..., None])[..., 0]
-    cv = (cc.reshape(nb * p, 1, -1) @ vecs)[:, 0]
-    residues = (cv * vb)[:, None, :]
+    car = velocity_state_space(response.model)
+    filt = weighting.state_space()
+    nb, p = car.batch_size, len(idx)
+    # one weighted system per (output, design): batch index i * nb + d
+    flat = StateSpace.concatenate([car.select_outputs([i]).series(filt) for i in idx])
+    poles, residues, cond = flat.modal_residues()
+    good = np.asarray((np.isfinite(cond) & (cond < 1e8)).reshape(p, nb).all(axis=0))
     omega = 2 * np.pi * bands
     integral = rational_band_integral(
-        poles, residues, dd.reshape(nb * p, 1).astype(complex), omega[:, 0], omega[:, 1]
-    )  # (nb*p, n_bands, 1)
-    scale = 2 * np.pi * response.roughness.roughness_coefficient * abs(response.speed_m_per_s)
-    ms = scale * integral[..., 0].reshape(nb, p, -1).transpose(0, 2, 1)
+        poles, residues[:, :, 0], flat.d[:, :, 0].astype(complex), omega[:, 0], omega[:, 1]
+    )  # (p*nb, n_bands, 1)
+    roughness = cast(RandomRoughness, response.roughness)  # exact_applies checked the type
+    scale = 2 * np.pi * roughness.roughness_coefficient * abs(response.speed_m_per_s)
+    ms = scale * integral[..., 0].reshape(p, nb, -1).transpose(1, 2, 0)
     return np.asarray(ms, dtype=float), good
 
 
@@ -212,7 +199,7 @@ def _adaptive(
     extra_weight: Any = None,
 ) -> FloatArray:
     model = response.model
-    poles = np.linalg.eigvals(model.state_matrix()[design])
+    poles = np.linalg.eigvals(held_still_matrix(model, [design])[0])
     fd = np.abs(poles.imag) / (2 * np.pi)
     breaks = [fd[fd > 0]]
     if weighting is not None:

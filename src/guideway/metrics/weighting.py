@@ -49,6 +49,7 @@ import numpy.typing as npt
 import scipy.signal
 
 from guideway.errors import GuidewayValueError, check_positive
+from guideway.models.linear_system import StateSpace
 
 __all__ = [
     "WEIGHTINGS",
@@ -120,27 +121,27 @@ class FrequencyWeighting:
             num, den = np.polymul(num, b), np.polymul(den, a)
         return np.trim_zeros(num, "f"), den
 
-    def state_space(self) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-        """``(A, B, C, D)`` of ``W(s)`` (SISO), for series connection with a car's response.
+    def state_space(self) -> StateSpace:
+        """``W(s)`` as a SISO :class:`~guideway.models.linear_system.StateSpace` (batch of
+        one), for series connection after a car's output
+        (:meth:`~guideway.models.linear_system.StateSpace.series`).
 
         Built as the series connection of the second-order sections (each in controllable
         form), which keeps the realisation well conditioned across 0.4-100 Hz corners.
         """
-        a = np.zeros((0, 0))
-        b = np.zeros(0)
-        c = np.zeros(0)
-        d = self.gain
-        for num, den, _ in self.sections():
+        system = StateSpace.from_arrays(
+            np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[self.gain]],
+            input_labels=("input",), output_labels=(self.name,),
+        )  # fmt: skip
+        for i, (num, den, _) in enumerate(self.sections()):
             a2, b2, c2, d2 = scipy.signal.tf2ss(np.trim_zeros(num, "f"), den)
-            b2v, c2v, d2s = b2[:, 0], c2[0], float(np.asarray(d2).ravel()[0])
-            n1, n2 = a.shape[0], a2.shape[0]
-            big = np.zeros((n1 + n2, n1 + n2))
-            big[:n1, :n1] = a
-            big[n1:, :n1] = np.outer(b2v, c)
-            big[n1:, n1:] = a2
-            a, b = big, np.concatenate([b, b2v * d])
-            c, d = np.concatenate([d2s * c, c2v]), d2s * d
-        return np.asarray(a, float), np.asarray(b, float), np.asarray(c, float), float(d)
+            section = StateSpace.from_arrays(
+                a2, b2, c2, np.asarray(d2, dtype=float).reshape(1, 1),
+                state_labels=(f"section{i}.x0", f"section{i}.x1")[: a2.shape[0]],
+                input_labels=("input",), output_labels=(self.name,),
+            )  # fmt: skip
+            system = system.series(section)
+        return system
 
     def response(self, frequency_hz: npt.ArrayLike) -> npt.NDArray[np.complex128]:
         """Complex ``W(j 2 pi f)``."""

@@ -8,6 +8,7 @@ measured profile for time-domain and coupled runs.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -16,7 +17,18 @@ from guideway.errors import check_in_range, check_positive
 from guideway.models.measured import MeasuredProfile
 from guideway.models.synthesis import sample_profile
 
-__all__ = ["RandomRoughness"]
+__all__ = ["GuidewayProfile", "RandomRoughness"]
+
+
+@runtime_checkable
+class GuidewayProfile(Protocol):
+    """What a time-domain or coupled run needs of a guideway profile: the elevation
+    ``z(x)`` [m, up] and its slope ``dz/dx`` away from jumps, at train-axis positions
+    ``x`` [m] (span-periodic, measured and sampled random profiles all provide both)."""
+
+    def elevation(self, x_m: npt.NDArray[np.float64], /) -> npt.NDArray[np.floating[Any]]: ...
+
+    def gradient(self, x_m: npt.NDArray[np.float64], /) -> npt.NDArray[np.floating[Any]]: ...
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)

@@ -44,15 +44,18 @@ error is separate: it is set by ``ContinuousBeam.n_modes`` (same table). A run e
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 import xarray as xr
 
-from guideway.errors import GuidewayValueError, check_in_range, check_positive
+from guideway.errors import GuidewayValueError, SolverError, check_in_range, check_positive
 from guideway.models.beams import Guideway
 from guideway.models.equations import LinearModel, assemble
+from guideway.models.linear_system import vehicle_poles
+from guideway.models.profiles import GuidewayProfile
 from guideway.models.vehicle import Car, Train, as_train
 from guideway.solvers.coupled_record import RunAccumulator
 from guideway.solvers.coupled_stepper import (
@@ -63,7 +66,7 @@ from guideway.solvers.coupled_stepper import (
     step_chunk,
 )
 from guideway.solvers.coupled_system import CoupledSystem, static_reactions
-from guideway.solvers.random import system_poles
+from guideway.solvers.results import ResultAccessors, history_psd
 
 __all__ = ["CoupledResponse", "CoupledSolver", "default_time_step", "static_reactions"]
 
@@ -112,8 +115,10 @@ class _WithPrecamber:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class CoupledResponse:
-    """Result of a coupled run.
+class CoupledResponse(ResultAccessors):
+    """Result of a coupled run (the accessors of
+    :class:`~guideway.solvers.results.SolverResult`; ``psd`` is a Welch estimate of the
+    vehicle outputs' histories over ``window_s`` and needs ``store_history=True``).
 
     Attributes
     ----------
@@ -142,6 +147,19 @@ class CoupledResponse:
     time_step_s: float
     history: xr.Dataset | None
     duration_s: float = 0.0
+
+    @functools.cached_property
+    def psd(self) -> xr.Dataset:
+        """Welch PSD estimates of the vehicle outputs over ``window_s``."""
+        if self.history is None:
+            raise SolverError(
+                "the run kept no history (store_history=False): a PSD needs the history"
+            )
+        t = self.history["time"].values
+        tol = 1e-9 * self.time_step_s
+        inside = (t >= self.window_s[0] - tol) & (t <= self.window_s[1] + tol)
+        outputs = self.history[[str(v) for v in self.rms.data_vars]].isel(time=inside)
+        return history_psd(outputs)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -187,7 +205,7 @@ class CoupledSolver:
         run_in_m: float | None = None,
         duration_s: float | None = None,
         window_s: tuple[float, float] | None = None,
-        irregularity: Any = None,
+        irregularity: GuidewayProfile | None = None,
     ) -> CoupledResponse:
         """Run the train over the guideway.
 
@@ -221,7 +239,7 @@ class CoupledSolver:
     ) -> _RunPlan:
         """The step (given or :func:`default_time_step`), the steps and the window."""
         model, guideway, speed = system.model, system.guideway, system.speed_m_per_s
-        poles = system_poles(model, finite_run=True)
+        poles = vehicle_poles(model, finite_run=True)
         modes = guideway.beam.modes()
         cgg = model.input_self_damping[0]
         dt = self.time_step_s or default_time_step(

@@ -18,6 +18,7 @@ import numpy.typing as npt
 import xarray as xr
 
 from guideway.models.equations import assemble
+from guideway.models.linear_system import held_still_matrix
 from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import frequency_response_array
 
@@ -33,7 +34,7 @@ def modal_analysis(vehicle: Car | Train) -> xr.Dataset:
     """
     model = assemble(vehicle)
     n = model.n_dof
-    poles, vecs = np.linalg.eig(model.state_matrix()[0])
+    poles, vecs = np.linalg.eig(held_still_matrix(model)[0])
     keep = poles.imag >= -1e-12 * np.abs(poles)
     poles, shapes = poles[keep], vecs[:n, keep]
     order = np.argsort(np.abs(poles))

@@ -16,8 +16,10 @@ solution of [Fryba] in the tests).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -25,9 +27,10 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, check_finite, check_nonnegative, check_positive
 from guideway.models.beams import Guideway
+from guideway.solvers.results import ResultAccessors, ResultDataset, as_result, history_psd
 from guideway.solvers.time_domain import discretise
 
-__all__ = ["MovingLoad", "MovingLoadSolver", "pressure_load_max_deflection"]
+__all__ = ["MovingLoad", "MovingLoadResponse", "MovingLoadSolver", "pressure_load_max_deflection"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -45,6 +48,66 @@ class MovingLoad:
         object.__setattr__(self, "force_n", check_finite("force_n", self.force_n))
         object.__setattr__(self, "position_m", check_finite("position_m", self.position_m))
         object.__setattr__(self, "length_m", check_nonnegative("length_m", self.length_m))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class MovingLoadResponse(ResultAccessors):
+    """Beam response to moving loads (the accessors of
+    :class:`~guideway.solvers.results.SolverResult`).
+
+    ``history`` holds ``deflection`` [m, down] at the points (dim ``location``, coordinate
+    ``location_m``) and the modal coordinates, velocities and generalised forces of every
+    beam (dims ``beam``, ``mode``) over ``time``; ``rms``, ``peak`` and ``psd`` are of the
+    deflection over the whole run. Reading a history variable from the response itself
+    (``response.deflection``, ``response["deflection"]``), as from the Dataset earlier
+    versions returned, still works and warns.
+    """
+
+    history: xr.Dataset
+    time_step_s: float
+
+    @functools.cached_property
+    def rms(self) -> xr.Dataset:
+        """RMS of the deflection over the run (trapezoidal in time)."""
+        defl = self.history[["deflection"]]
+        t = defl["time"].values
+        sq = defl**2
+        mean = (
+            sq.isel(time=slice(1, None)).drop_vars("time")
+            + sq.isel(time=slice(0, -1)).drop_vars("time")
+        ) / 2
+        dt = xr.DataArray(np.diff(t), dims="time")
+        return as_result(np.sqrt((mean * dt).sum("time") / (t[-1] - t[0])))
+
+    @functools.cached_property
+    def peak(self) -> xr.Dataset:
+        """Largest ``|deflection|`` over the run."""
+        return as_result(abs(self.history[["deflection"]]).max("time"))
+
+    @functools.cached_property
+    def psd(self) -> xr.Dataset:
+        """Welch PSD estimate of the deflection."""
+        return history_psd(self.history[["deflection"]])
+
+    def _old_dataset(self) -> xr.Dataset:
+        warnings.warn(
+            "MovingLoadSolver.solve returns a MovingLoadResponse: read the Dataset from its "
+            "history (response.history.deflection); access through the response is deprecated",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        return self.history
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or name in ("history", "time_step_s"):
+            raise AttributeError(name)
+        history = self.__dict__.get("history")
+        if history is None or not hasattr(history, name):
+            raise AttributeError(f"'MovingLoadResponse' object has no attribute {name!r}")
+        return getattr(self._old_dataset(), name)
+
+    def __getitem__(self, key: Any) -> Any:
+        return self._old_dataset()[key]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -69,9 +132,10 @@ class MovingLoadSolver:
         speed_m_per_s: float,
         duration_s: float,
         points_m: Sequence[float] | None = None,
-    ) -> xr.Dataset:
+    ) -> MovingLoadResponse:
         """Deflection [m, down] at ``points_m`` (default: every midspan) over time, with the
-        modal coordinates, velocities and generalised forces of every beam.
+        modal coordinates, velocities and generalised forces of every beam
+        (:class:`MovingLoadResponse`).
 
         The argument order is the one of every solver: what moves (``loads``, like the car
         or train of :meth:`guideway.solvers.coupled.CoupledSolver.solve`), then the
@@ -101,34 +165,49 @@ class MovingLoadSolver:
         if speed == 0.0:
             raise GuidewayValueError("speed_m_per_s", speed_m_per_s, "must be non-zero")
         duration = check_positive("duration_s", duration_s)
-        modes = guideway.beam.modes()
         dt = self.time_step_s or default_time_step(guideway, abs(speed), duration)
         check_positive("time_step_s", dt)
-        t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
-        starts = guideway.beam_starts_m()
-        n_b, n_m = starts.size, modes.n_modes
-        # generalised forces Q[t, beam, mode]
-        q = np.zeros((t.size, n_b, n_m))
-        for load in loads:
-            x = load.position_m + speed * t
-            for j, x0 in enumerate(starts):
-                q[:, j, :] += load.force_n * modes.pad_average(x - x0, load.length_m).T
-        states = integrate_modes(modes, q, dt)
-        eta = states[..., 0]
+        t = np.arange(int(np.ceil(duration / dt)) + 1, dtype=np.float64) * dt
         pts = np.asarray(guideway.midspans_m() if points_m is None else points_m, dtype=float)
-        defl = np.zeros((t.size, pts.size))
-        for j, x0 in enumerate(starts):
-            defl += eta[:, j, :] @ modes.shape(pts - x0)
-        return xr.Dataset(
-            {
-                "deflection": (("time", "location"), defl, {"units": "m", "sign": "down positive"}),
-                "modal_displacement": (("time", "beam", "mode"), eta, {"units": "m"}),
-                "modal_velocity": (("time", "beam", "mode"), states[..., 1], {"units": "m/s"}),
-                "generalised_force": (("time", "beam", "mode"), q, {"units": "N"}),
-            },
-            coords={"time": ("time", t, {"units": "s"}), "location_m": ("location", pts)},
-            attrs={"speed_m_per_s": speed, "time_step_s": dt},
+        return MovingLoadResponse(
+            history=_beam_history(guideway, loads, speed, t, pts),
+            time_step_s=float(dt),
         )
+
+
+def _beam_history(
+    guideway: Guideway,
+    loads: Sequence[MovingLoad],
+    speed: float,
+    t: FloatArray,
+    pts: FloatArray,
+) -> ResultDataset:
+    """Deflection at ``pts``, modal states and generalised forces over the times ``t``."""
+    modes = guideway.beam.modes()
+    dt = float(t[1] - t[0])
+    starts = guideway.beam_starts_m()
+    n_b, n_m = starts.size, modes.n_modes
+    # generalised forces Q[t, beam, mode]
+    q = np.zeros((t.size, n_b, n_m))
+    for load in loads:
+        x = load.position_m + speed * t
+        for j, x0 in enumerate(starts):
+            q[:, j, :] += load.force_n * modes.pad_average(x - x0, load.length_m).T
+    states = integrate_modes(modes, q, dt)
+    eta = states[..., 0]
+    defl = np.zeros((t.size, pts.size))
+    for j, x0 in enumerate(starts):
+        defl += eta[:, j, :] @ modes.shape(pts - x0)
+    return ResultDataset(
+        {
+            "deflection": (("time", "location"), defl, {"units": "m", "sign": "down positive"}),
+            "modal_displacement": (("time", "beam", "mode"), eta, {"units": "m"}),
+            "modal_velocity": (("time", "beam", "mode"), states[..., 1], {"units": "m/s"}),
+            "generalised_force": (("time", "beam", "mode"), q, {"units": "N"}),
+        },
+        coords={"time": ("time", t, {"units": "s"}), "location_m": ("location", pts)},
+        attrs={"speed_m_per_s": speed, "time_step_s": dt},
+    )
 
 
 def default_time_step(guideway: Guideway, speed: float, duration: float) -> float:
@@ -192,4 +271,4 @@ def pressure_load_max_deflection(
         duration_s=travel / speed,
         points_m=[point],
     )
-    return float(res.deflection.max()) / span.y_star_m(vehicle_weight_n)
+    return float(res.history.deflection.max()) / span.y_star_m(vehicle_weight_n)

@@ -37,6 +37,7 @@ a truncated harmonic sum would overshoot (Gibbs) at the jumps a step causes.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -45,11 +46,18 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, SolverError, check_positive
 from guideway.models.equations import LinearModel, assemble
+from guideway.models.linear_system import vehicle_poles
 from guideway.models.span_profiles import PeriodicProfile
 from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import frequency_response_array
-from guideway.solvers.random import system_poles
-from guideway.solvers.results import outputs_to_dataset
+from guideway.solvers.results import (
+    DISPLACEMENT_VARIABLES,
+    ResultAccessors,
+    as_result,
+    callable_dataset,
+    history_psd,
+    outputs_to_dataset,
+)
 from guideway.solvers.time_domain import TimeResponse, periodic_steady_state
 
 __all__ = ["PeriodicResponse", "PeriodicSteadyStateSolver", "impulse_gain"]
@@ -92,8 +100,10 @@ def harmonic_coefficients(
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class PeriodicResponse:
-    """Periodic steady state of a vehicle (or batch) on a span-periodic profile.
+class PeriodicResponse(ResultAccessors):
+    """Periodic steady state of a vehicle (or batch) on a span-periodic profile (the
+    accessors of :class:`~guideway.solvers.results.SolverResult`: ``rms``, ``peak``,
+    ``history``, ``psd`` over one period).
 
     Attributes
     ----------
@@ -131,12 +141,39 @@ class PeriodicResponse:
             self.model, self.profile, self.speed_m_per_s, n_samples, design=design
         )
 
-    def peak(self, n_samples: int = 2000) -> xr.Dataset:
-        """Largest ``|y(t)|`` over a period of every output (``design`` dim for a batch)."""
-        peaks = [
-            self.time_history(n_samples, design=d).peak() for d in range(self.model.batch_size)
-        ]
-        return peaks[0] if self.single else xr.concat(peaks, dim="design")
+    def peak_sampled(self, n_samples: int = 2000) -> xr.Dataset:
+        """Largest ``|y(t)|`` over a period of every output (``design`` dim for a batch),
+        from ``n_samples`` per period."""
+        peaks = [self.time_history(n_samples, design=d).peak for d in range(self.model.batch_size)]
+        return peaks[0] if self.single else as_result(xr.concat(peaks, dim="design"))
+
+    @functools.cached_property
+    def _histories(self) -> tuple[TimeResponse, ...]:
+        return tuple(self.time_history(design=d) for d in range(self.model.batch_size))
+
+    @functools.cached_property
+    def peak(self) -> xr.Dataset:
+        """Largest ``|y(t)|`` over a period (2000 samples; :meth:`peak_sampled` for
+        another count); calling it, the method form of earlier versions, is deprecated."""
+        peaks = [h.peak for h in self._histories]
+        value = peaks[0] if self.single else xr.concat(peaks, dim="design")
+        return callable_dataset(value, "PeriodicResponse.peak", "peak_sampled", self.peak_sampled)
+
+    @functools.cached_property
+    def history(self) -> xr.Dataset:
+        """Every output over one period (2000 samples, ``design`` dim for a batch);
+        :meth:`time_history` for another count, the left limits and windows."""
+        histories = [h.history for h in self._histories]
+        return histories[0] if self.single else as_result(xr.concat(histories, dim="design"))
+
+    @functools.cached_property
+    def psd(self) -> xr.Dataset:
+        """PSD estimate of the one-period history (a periodogram: the response is a line
+        spectrum at the harmonics ``k v / P``, whose powers are ``coefficients``)."""
+        outputs = self.history.drop_vars(
+            [v for v in DISPLACEMENT_VARIABLES if v in self.history.data_vars]
+        )
+        return history_psd(outputs.drop_vars("train_position_m"))
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -185,30 +222,9 @@ class PeriodicSteadyStateSolver:
         model = assemble(
             vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
         )
-        system_poles(model)  # refuse unstable or undamped vehicles up front
-        k_count = self.initial_harmonics
-        coeffs = harmonic_coefficients(
-            model, profile, speed, np.arange(k_count + 1), exclude_impulse=self.exclude_impulse
-        )
-        previous = _mean_square(coeffs)
-        while True:
-            k_new = np.arange(k_count + 1, 2 * k_count + 1)
-            more = harmonic_coefficients(
-                model, profile, speed, k_new, exclude_impulse=self.exclude_impulse
-            )
-            coeffs = np.concatenate([coeffs, more], axis=1)
-            k_count *= 2
-            current = _mean_square(coeffs)
-            scale = np.maximum(np.abs(current), 1e-300)
-            if np.all(np.abs(current - previous) <= self.rtol * scale):
-                break
-            if 2 * k_count > self.max_harmonics:
-                worst = float(np.max(np.abs(current - previous) / scale))
-                raise SolverError(
-                    f"harmonic sum not converged to rtol={self.rtol:g} with {k_count} harmonics "
-                    f"(last relative change {worst:.2g}); raise max_harmonics or rtol"
-                )
-            previous = current
+        vehicle_poles(model)  # refuse unstable or undamped vehicles up front
+        coeffs, current = self._converged_coefficients(model, profile, speed)
+        k_count = coeffs.shape[1] - 1
         rms = outputs_to_dataset(
             np.sqrt(np.maximum(current, 0.0)),
             model,
@@ -231,6 +247,35 @@ class PeriodicSteadyStateSolver:
             n_harmonics=k_count,
             single=single,
         )
+
+    def _converged_coefficients(
+        self, model: LinearModel, profile: PeriodicProfile, speed: float
+    ) -> tuple[ComplexArray, FloatArray]:
+        """``Y_k`` for ``k = 0..K`` and the mean squares, doubling ``K`` from
+        ``initial_harmonics`` until every mean square changes by less than ``rtol``."""
+        k_count = self.initial_harmonics
+        coeffs = harmonic_coefficients(
+            model, profile, speed, np.arange(k_count + 1), exclude_impulse=self.exclude_impulse
+        )
+        previous = _mean_square(coeffs)
+        while True:
+            k_new = np.arange(k_count + 1, 2 * k_count + 1)
+            more = harmonic_coefficients(
+                model, profile, speed, k_new, exclude_impulse=self.exclude_impulse
+            )
+            coeffs = np.concatenate([coeffs, more], axis=1)
+            k_count *= 2
+            current = _mean_square(coeffs)
+            scale = np.maximum(np.abs(current), 1e-300)
+            if np.all(np.abs(current - previous) <= self.rtol * scale):
+                return coeffs, current
+            if 2 * k_count > self.max_harmonics:
+                worst = float(np.max(np.abs(current - previous) / scale))
+                raise SolverError(
+                    f"harmonic sum not converged to rtol={self.rtol:g} with {k_count} harmonics "
+                    f"(last relative change {worst:.2g}); raise max_harmonics or rtol"
+                )
+            previous = current
 
 
 def _mean_square(coeffs: ComplexArray) -> FloatArray:

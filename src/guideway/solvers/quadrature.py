@@ -148,41 +148,18 @@ def adaptive_band_integral(
     (nb, q) array.
     """
     bands = np.atleast_2d(np.asarray(bands, dtype=float))
-    extra = np.sort(np.asarray(breakpoints if breakpoints is not None else [], dtype=float))
-    lows, highs, ids = [], [], []
-    for i, (lo, hi) in enumerate(bands):
-        inside = extra[(extra > lo) & (extra < hi)]
-        # a few geometric panels per decade so that the 1/f^n trend is resolved from the start
-        n_geo = max(2, int(np.ceil(4 * np.log10(hi / lo)))) if lo > 0 else 2
-        grid = np.geomspace(lo, hi, n_geo + 1) if lo > 0 else np.linspace(lo, hi, n_geo + 1)
-        edges = np.unique(np.concatenate([grid, inside]))
-        lows.append(edges[:-1])
-        highs.append(edges[1:])
-        ids.append(np.full(edges.size - 1, i))
-    a = np.concatenate(lows)
-    b = np.concatenate(highs)
-    band_id = np.concatenate(ids)
+    a, b, band_id = _initial_panels(bands, breakpoints)
     nb = bands.shape[0]
     width = bands[:, 1] - bands[:, 0]
     done: FloatArray | None = None
     total_panels = a.size
     while a.size:
-        half = 0.5 * (b - a)
-        mid = 0.5 * (a + b)
-        x = (mid[:, None] + half[:, None] * NODES[None, :]).ravel()
-        fx = np.asarray(fun(x), dtype=float)
-        fx = fx.reshape(a.size, NODES.size, -1)
-        if not np.all(np.isfinite(fx)):
-            raise SolverError("the integrand is not finite in the band (undamped resonance?)")
-        kron = half[:, None] * np.einsum("n,pnq->pq", WEIGHTS_K, fx)
-        gauss = half[:, None] * np.einsum("n,pnq->pq", WEIGHTS_G, fx)
-        err = np.abs(kron - gauss)
-        q = kron.shape[1]
+        kron, err, mid = _kronrod_panels(fun, a, b)
         if done is None:
-            done = np.zeros((nb, q))
+            done = np.zeros((nb, kron.shape[1]))
         estimate = done.copy()
         np.add.at(estimate, band_id, kron)
-        budget = (rtol * np.abs(estimate) + atol)[band_id] * (2.0 * half / width[band_id])[:, None]
+        budget = (rtol * np.abs(estimate) + atol)[band_id] * ((b - a) / width[band_id])[:, None]
         ok = np.all(err <= budget, axis=1)
         np.add.at(done, band_id[ok], kron[ok])
         bad = ~ok
@@ -197,3 +174,39 @@ def adaptive_band_integral(
             band_id = np.concatenate([band_id, band_id])
     assert done is not None
     return done
+
+
+def _initial_panels(
+    bands: FloatArray, breakpoints: FloatArray | None
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp]]:
+    """Panels ``[a, b]`` of every band (and the band of each): a few geometric panels per
+    decade, so that the ``1/f^n`` trend is resolved from the start, split at the
+    breakpoints inside the band."""
+    extra = np.sort(np.asarray(breakpoints if breakpoints is not None else [], dtype=float))
+    lows, highs, ids = [], [], []
+    for i, (lo, hi) in enumerate(bands):
+        inside = extra[(extra > lo) & (extra < hi)]
+        n_geo = max(2, int(np.ceil(4 * np.log10(hi / lo)))) if lo > 0 else 2
+        grid = np.geomspace(lo, hi, n_geo + 1) if lo > 0 else np.linspace(lo, hi, n_geo + 1)
+        edges = np.unique(np.concatenate([grid, inside]))
+        lows.append(edges[:-1])
+        highs.append(edges[1:])
+        ids.append(np.full(edges.size - 1, i))
+    return np.concatenate(lows), np.concatenate(highs), np.concatenate(ids)
+
+
+def _kronrod_panels(
+    fun: Callable[[FloatArray], FloatArray], a: FloatArray, b: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Kronrod-15 integral (panels, q) of every panel, its error ``|K15 - G7|`` and the
+    panel midpoints."""
+    half = 0.5 * (b - a)
+    mid = 0.5 * (a + b)
+    x = (mid[:, None] + half[:, None] * NODES[None, :]).ravel()
+    fx = np.asarray(fun(x), dtype=float)
+    fx = fx.reshape(a.size, NODES.size, -1)
+    if not np.all(np.isfinite(fx)):
+        raise SolverError("the integrand is not finite in the band (undamped resonance?)")
+    kron = half[:, None] * np.einsum("n,pnq->pq", WEIGHTS_K, fx)
+    gauss = half[:, None] * np.einsum("n,pnq->pq", WEIGHTS_G, fx)
+    return kron, np.abs(kron - gauss), mid

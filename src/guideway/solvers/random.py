@@ -27,8 +27,9 @@ path declines (repeated poles).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Literal, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -36,16 +37,29 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, SolverError, check_positive
 from guideway.models.equations import LinearModel, assemble
+from guideway.models.linear_system import (
+    check_stable,
+    vehicle_poles,
+    velocity_state_space,
+)
 from guideway.models.profiles import RandomRoughness
-from guideway.models.spectra import check_wavelength_band
+from guideway.models.spectra import IrregularitySpectrum, check_wavelength_band
 from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import check_speed, frequency_response_array
 from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
-from guideway.solvers.results import outputs_to_dataset
+from guideway.solvers.results import (
+    ResultAccessors,
+    ResultDataset,
+    callable_dataset,
+    outputs_to_dataset,
+)
 from guideway.solvers.small_systems import SIZES as SMALL_SIZES
 from guideway.solvers.small_systems import poles_and_residues
 
 __all__ = ["RandomResponse", "RandomResponseSolver", "band_mean_square", "system_poles"]
+
+#: moved to :func:`guideway.models.linear_system.vehicle_poles`; kept importable here
+system_poles = vehicle_poles
 
 Method = Literal["auto", "exact", "adaptive"]
 FloatArray = npt.NDArray[np.float64]
@@ -54,44 +68,7 @@ FloatArray = npt.NDArray[np.float64]
 _MAX_EIGENVECTOR_CONDITION = 1e7
 
 
-def system_poles(model: LinearModel, *, finite_run: bool = False) -> npt.NDArray[np.complex128]:
-    """Poles (B, 2n) of the vehicle with the guideway held still.
-
-    Raises unless every mode is damped (``Re p < 0``): an undamped mode has no random or
-    periodic steady state. With ``finite_run=True`` (time-domain and coupled runs over a
-    finite time) undamped modes are allowed and only growing ones (``Re p > 0``) refused.
-    """
-    poles = np.asarray(np.linalg.eigvals(model.state_matrix()), dtype=complex)
-    _check_stable(poles, finite_run=finite_run)
-    return poles
-
-
-def _check_stable(poles: npt.NDArray[np.complex128], *, finite_run: bool = False) -> None:
-    scale = np.maximum(np.abs(poles), 1e-300)
-    if finite_run:
-        bad = np.argwhere(poles.real > 1e-8 * scale)
-        if bad.size:
-            d, k = bad[0]
-            raise SolverError(
-                f"design {d} has an unstable mode (pole {poles[d, k]:.4g} rad/s): its response "
-                "grows without bound even over a finite run. Check the stiffness and damping "
-                "signs."
-            )
-        return
-    bad = np.argwhere(poles.real >= -1e-10 * scale)
-    if bad.size:
-        d, k = bad[0]
-        f = abs(poles[d, k].imag) / (2 * np.pi)
-        raise SolverError(
-            f"design {d} has an undamped or unstable mode (pole {poles[d, k]:.4g} rad/s, "
-            f"about {f:.4g} Hz): its random or periodic steady-state response is unbounded "
-            "(an undamped mode never settles, so it has no steady state). Add damping "
-            "(zeta_s > 0, or zeta_a/zeta_u > 0 for Model I/III-IV); a finite time-domain or "
-            "coupled run of an undamped vehicle is allowed."
-        )
-
-
-def exact_applies(model: LinearModel, roughness: Any) -> bool:
+def exact_applies(model: LinearModel, roughness: IrregularitySpectrum) -> bool:
     """True if the input is ``A/Omega^2`` (a :class:`RandomRoughness` with ``n = 2``),
     every suspension sees the same input and pads are points."""
     x = model.input_positions_m
@@ -105,33 +82,6 @@ def exact_applies(model: LinearModel, roughness: Any) -> bool:
     )
 
 
-def _velocity_state_space(
-    model: LinearModel, sel: npt.NDArray[np.intp]
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """(A, B, C, D) of the relative-coordinate model driven by the guideway velocity."""
-    m, c, k = model.mass[sel], model.damping[sel], model.stiffness[sel]
-    n = m.shape[1]
-    t = model.translation
-    cg = model.input_damping[sel].sum(axis=2)  # (B, n)
-    diag = np.diagonal(m, axis1=1, axis2=2)
-    if np.array_equal(m, diag[:, :, None] * np.eye(n)):  # lumped masses: M^-1 is a division
-        minv_k, minv_c, minv_cg = k / diag[:, :, None], c / diag[:, :, None], cg / diag
-    else:
-        minv_k = np.asarray(np.linalg.solve(m, k), dtype=float)
-        minv_c = np.asarray(np.linalg.solve(m, c), dtype=float)
-        minv_cg = np.asarray(np.linalg.solve(m, cg[..., None])[..., 0], dtype=float)
-    b = len(sel)
-    a_mat = np.zeros((b, 2 * n, 2 * n))
-    a_mat[:, :n, n:] = np.eye(n)
-    a_mat[:, n:, :n] = -minv_k
-    a_mat[:, n:, n:] = -minv_c
-    b_vec = np.concatenate([np.broadcast_to(-t, (b, n)), minv_cg], axis=1)
-    ya = model.y_a[sel]
-    c_mat = np.concatenate([model.y_q[sel] - ya @ minv_k, model.y_v[sel] - ya @ minv_c], axis=2)
-    d_vec = np.einsum("bpn,bn->bp", ya, minv_cg) + model.w_v.sum(axis=1)[None]
-    return a_mat, b_vec, c_mat, d_vec
-
-
 def _exact_mean_square(
     model: LinearModel,
     sel: npt.NDArray[np.intp],
@@ -139,7 +89,8 @@ def _exact_mean_square(
     speed: float,
     bands: FloatArray,
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    a_mat, b_vec, c_mat, d_vec = _velocity_state_space(model, sel)
+    system = velocity_state_space(model, sel)
+    a_mat, b_vec, c_mat = system.a, system.b[..., 0], system.c
     batch, n = a_mat.shape[:2]
     poles = np.zeros((batch, n), dtype=complex)
     residues = np.zeros((batch, c_mat.shape[1], n), dtype=complex)
@@ -150,18 +101,14 @@ def _exact_mean_square(
     good = closed.copy()
     rest = np.flatnonzero(~closed)
     if rest.size:
-        p_e, vecs = np.linalg.eig(a_mat[rest])
-        vinv = np.linalg.inv(vecs)
-        # 1-norm condition number of the eigenvector matrix
-        cond = np.abs(vecs).sum(axis=1).max(axis=1) * np.abs(vinv).sum(axis=1).max(axis=1)
+        p_e, r_e, cond = system.select_designs(rest).modal_residues()
         good[rest] = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
-        vinv_b = (vinv @ b_vec[rest][..., None])[..., 0]
         poles[rest] = p_e
-        residues[rest] = (c_mat[rest] @ vecs) * vinv_b[:, None, :]
-    _check_stable(poles)
+        residues[rest] = r_e[:, :, 0]
+    check_stable(poles)
     omega = 2.0 * np.pi * bands
     integral = rational_band_integral(
-        poles, residues, d_vec.astype(complex), omega[:, 0], omega[:, 1]
+        poles, residues, system.d[..., 0].astype(complex), omega[:, 0], omega[:, 1]
     )
     scale = 2.0 * np.pi * roughness.roughness_coefficient * abs(speed)
     return scale * integral, good
@@ -180,13 +127,12 @@ def _breakpoints(poles: npt.NDArray[np.complex128]) -> FloatArray:
 def _adaptive_mean_square(
     model: LinearModel,
     d: int,
-    roughness: Any,
+    roughness: IrregularitySpectrum,
     speed: float,
     bands: FloatArray,
     rtol: float,
 ) -> FloatArray:
-    poles = np.asarray(np.linalg.eigvals(model.state_matrix()[d : d + 1]), dtype=complex)
-    _check_stable(poles)
+    poles = vehicle_poles(model, designs=[d])
 
     def integrand(f: FloatArray) -> FloatArray:
         h = frequency_response_array(model, f, speed, designs=slice(d, d + 1))[0]
@@ -199,7 +145,7 @@ def band_mean_square(
     model: LinearModel,
     *,
     speed_m_per_s: float,
-    roughness: Any,
+    roughness: IrregularitySpectrum,
     bands_hz: npt.ArrayLike,
     method: Method = "auto",
     rtol: float = 1e-10,
@@ -227,7 +173,8 @@ def band_mean_square(
                     "suspension at one position; use 'auto' or 'adaptive'",
                 )
         else:
-            values, good = _exact_mean_square(model, remaining, roughness, speed, bands)
+            exact = cast(RandomRoughness, roughness)  # exact_applies checked the type
+            values, good = _exact_mean_square(model, remaining, exact, speed, bands)
             result[good] = values[good]
             used[good] = "exact"
             remaining = remaining[~good]
@@ -237,8 +184,9 @@ def band_mean_square(
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class RandomResponse:
-    """Response of a vehicle (or a batch) to random roughness at one speed.
+class RandomResponse(ResultAccessors):
+    """Response of a vehicle (or a batch) to random roughness at one speed (the accessors
+    of :class:`~guideway.solvers.results.SolverResult`; ``peak`` and ``history`` raise).
 
     Attributes
     ----------
@@ -250,7 +198,7 @@ class RandomResponse:
 
     model: LinearModel
     speed_m_per_s: float
-    roughness: Any
+    roughness: IrregularitySpectrum
     band_hz: tuple[float, float]
     rms: xr.Dataset
     method: tuple[str, ...]
@@ -283,7 +231,32 @@ class RandomResponse:
             attrs={**self.rms.attrs, "quantity": "band_rms"},
         )
 
-    def psd(self, frequency_hz: npt.ArrayLike) -> xr.Dataset:
+    @functools.cached_property
+    def psd(self) -> xr.Dataset:
+        """One-sided response PSDs ``|H|^2 S_g`` [unit^2/Hz] at 400 frequencies spaced
+        logarithmically over ``band_hz`` (:meth:`psd_at` for others); calling it with the
+        frequencies, the method form of earlier versions, is deprecated."""
+        f = np.geomspace(self.band_hz[0], self.band_hz[1], 400)
+        return callable_dataset(self.psd_at(f), "RandomResponse.psd", "psd_at", self.psd_at)
+
+    @property
+    def peak(self) -> xr.Dataset:
+        """Not defined: a stationary Gaussian response has no bounded peak (raises)."""
+        raise SolverError(
+            "a random response has no peak (a stationary Gaussian response is unbounded); "
+            "use rms, or run TimeDomainSolver on a sampled profile "
+            "(guideway.models.spectra.sample_profile) and take its peak"
+        )
+
+    @property
+    def history(self) -> xr.Dataset:
+        """Not defined: the response is a spectrum, not a time history (raises)."""
+        raise SolverError(
+            "a random response has no time history (it is computed as a spectrum); run "
+            "TimeDomainSolver on a sampled profile (guideway.models.spectra.sample_profile)"
+        )
+
+    def psd_at(self, frequency_hz: npt.ArrayLike) -> ResultDataset:
         """One-sided response PSDs ``|H|^2 S_g`` [unit^2/Hz] at the given frequencies."""
         f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
         h = frequency_response_array(self.model, f, self.speed_m_per_s)
@@ -334,7 +307,7 @@ class RandomResponseSolver:
         vehicle: Car | Train | Sequence[Car | Train],
         *,
         speed_m_per_s: float,
-        roughness: Any,
+        roughness: IrregularitySpectrum,
     ) -> RandomResponse:
         """RMS over ``band_hz`` of every output; a batch of same-structure vehicles at once.
 
@@ -342,13 +315,7 @@ class RandomResponseSolver:
         ``temporal_psd(f, v)`` (:mod:`guideway.models.spectra`); a band reaching outside
         the spectrum's validity (wavelengths ``v/f``) warns.
         """
-        if not callable(getattr(roughness, "temporal_psd", None)):
-            raise GuidewayValueError(
-                "roughness",
-                roughness,
-                "must be a guideway.RandomRoughness or a spectrum with temporal_psd(f, v) "
-                "(guideway.models.spectra.get_spectrum)",
-            )
+        _check_roughness(roughness)
         v_abs = abs(check_speed(speed_m_per_s))
         check_wavelength_band(roughness, (v_abs / self.band_hz[1], v_abs / self.band_hz[0]))
         single = isinstance(vehicle, Car | Train)
@@ -363,22 +330,12 @@ class RandomResponseSolver:
             method=self.method,
             rtol=self.rtol,
         )
-        attrs: dict[str, object] = {
-            "speed_m_per_s": float(speed_m_per_s),
-            "roughness": str(getattr(roughness, "name", type(roughness).__name__)),
-            "band_low_hz": self.band_hz[0],
-            "band_high_hz": self.band_hz[1],
-            "quantity": "rms",
-        }
-        if isinstance(roughness, RandomRoughness):
-            attrs["roughness_coefficient_m"] = roughness.roughness_coefficient
-            attrs["roughness_exponent"] = roughness.exponent
         rms = outputs_to_dataset(
             np.sqrt(np.maximum(ms[:, 0, :], 0.0)),
             model,
             leading_dims=("design",),
             squeeze_design=single,
-            attrs=attrs,
+            attrs=_rms_attrs(roughness, speed_m_per_s, self.band_hz),
         )
         return RandomResponse(
             model=model,
@@ -390,3 +347,29 @@ class RandomResponseSolver:
             single=single,
             rtol=self.rtol,
         )
+
+
+def _check_roughness(roughness: object) -> None:
+    if not callable(getattr(roughness, "temporal_psd", None)):
+        raise GuidewayValueError(
+            "roughness",
+            roughness,
+            "must be a guideway.RandomRoughness or a spectrum with temporal_psd(f, v) "
+            "(guideway.models.spectra.get_spectrum)",
+        )
+
+
+def _rms_attrs(
+    roughness: IrregularitySpectrum, speed_m_per_s: float, band_hz: tuple[float, float]
+) -> dict[str, object]:
+    attrs: dict[str, object] = {
+        "speed_m_per_s": float(speed_m_per_s),
+        "roughness": str(getattr(roughness, "name", type(roughness).__name__)),
+        "band_low_hz": band_hz[0],
+        "band_high_hz": band_hz[1],
+        "quantity": "rms",
+    }
+    if isinstance(roughness, RandomRoughness):
+        attrs["roughness_coefficient_m"] = roughness.roughness_coefficient
+        attrs["roughness_exponent"] = roughness.exponent
+    return attrs

@@ -11,22 +11,33 @@ point.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any, TypeVar
+import contextlib
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
+import scipy.signal
 import xarray as xr
 
-from guideway.errors import GuidewayValueError
+from guideway.errors import GuidewayValueError, SolverError
 from guideway.models.equations import QUANTITY_DIM, QUANTITY_UNITS, LinearModel
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = [
     "DISPLACEMENT_VARIABLES",
+    "ResultAccessors",
     "ResultDataset",
+    "SolverResult",
     "add_displacements",
+    "as_result",
     "displacement_rows",
+    "history_psd",
     "in_g",
     "outputs_to_dataset",
     "tidy_frame",
@@ -220,3 +231,185 @@ def add_displacements(ds: _DS, model: LinearModel, values: npt.NDArray[Any]) -> 
         out["heave"] = (("time", "car"), heave, {"units": "m", "sign": "up, absolute"})
         out["pitch"] = (("time", "car"), pitch, {"units": "rad", "sign": "nose up"})
     return out
+
+
+def as_result(ds: xr.Dataset) -> ResultDataset:
+    """``ds`` as a :class:`ResultDataset` (same variables, coordinates and attributes)."""
+    if isinstance(ds, ResultDataset):
+        return ds
+    return ResultDataset(ds.data_vars, coords=ds.coords, attrs=ds.attrs)
+
+
+class _CallableDataset(ResultDataset):
+    """A :class:`ResultDataset` that still answers the call form of an accessor that was a
+    method before (``response.rms(start_s, end_s)``), with a :class:`DeprecationWarning`."""
+
+    __slots__ = ("_deprecated_call",)
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        call = getattr(self, "_deprecated_call", None)
+        if call is None:
+            raise TypeError("a result dataset is not callable")
+        old, new, function = call
+        warnings.warn(
+            f"{old}(...) is deprecated: {old} is a property now; call {new}(...)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return function(*args, **kwargs)
+
+
+def callable_dataset(
+    ds: xr.Dataset, old: str, new: str, function: Callable[..., Any]
+) -> ResultDataset:
+    """``ds`` as a dataset that, called, warns and returns ``function(...)`` (``old`` the
+    deprecated call form, ``new`` the method to use instead)."""
+    out = _CallableDataset(ds.data_vars, coords=ds.coords, attrs=ds.attrs)
+    out._deprecated_call = (old, new, function)
+    return out
+
+
+def history_psd(history: xr.Dataset, *, max_segment: int = 4096) -> ResultDataset:
+    """One-sided PSDs [unit^2/Hz] of every variable of a time history (dim ``time``), by
+    Welch's method (Hann windows, half overlap, segments of at most ``max_segment``
+    samples; one segment, a periodogram, for a shorter history) on its uniform samples (a
+    shortened last step is left out). Dim ``frequency`` [Hz]."""
+    t = np.asarray(history["time"].values, dtype=float)
+    if t.size < 8:
+        raise SolverError(f"a PSD needs at least 8 samples of the history, got {t.size}")
+    dt = float(t[1] - t[0])
+    keep = t.size - 1 if abs((t[-1] - t[-2]) - dt) > 1e-9 * dt else t.size
+    nperseg = min(keep, max_segment)
+    variables = {}
+    freq = np.zeros(0)
+    for name, da in history.data_vars.items():
+        if "time" not in da.dims:
+            continue
+        moved = da.isel(time=slice(0, keep)).transpose("time", ...)
+        freq, power = scipy.signal.welch(
+            moved.values, fs=1.0 / dt, nperseg=nperseg, axis=0, detrend=False
+        )
+        unit = da.attrs.get("units", "")
+        dims = ("frequency", *moved.dims[1:])
+        variables[name] = (dims, power, {"units": f"({unit})^2/Hz" if unit else "1/Hz"})
+    coords = {
+        k: v for k, v in history.coords.items() if "time" not in v.dims and k not in ("time",)
+    }
+    coords["frequency"] = ("frequency", freq, {"units": "Hz"})
+    return ResultDataset(
+        variables,
+        coords=coords,
+        attrs={**history.attrs, "quantity": "psd", "psd": "one-sided, per Hz (Welch)"},
+    )
+
+
+def _figure(nrows: int) -> tuple[Figure, Any]:
+    """Through pyplot when the caller uses it (its backend, ``plt.show()``), else a
+    stand-alone figure: never a backend switch (as :mod:`guideway.plots.figures`)."""
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt
+
+        return plt.subplots(nrows, 1, squeeze=False, layout="constrained")
+    from matplotlib.figure import Figure
+
+    fig = Figure(layout="constrained")
+    return fig, fig.subplots(nrows, 1, squeeze=False)
+
+
+class SolverResult(Protocol):
+    """What every solver result provides (the solver contract, docs/architecture.md).
+
+    ``rms``, ``peak``, ``history`` and ``psd`` are all **properties**, each a labelled
+    :class:`ResultDataset` over the result's own extent (the band of a random response, one
+    period of a periodic steady state, the whole run of a time history, the window of a
+    coupled run):
+
+    ``rms``
+        RMS of every output.
+    ``peak``
+        Largest ``|y|`` of every output (a stationary random response has none: raises
+        :class:`~guideway.errors.SolverError`).
+    ``history``
+        Time histories, dim ``time`` (a random response has none: raises).
+    ``psd``
+        One-sided PSDs [unit^2/Hz], dim ``frequency``: exact for a random response, a
+        Welch estimate of the history otherwise.
+
+    Another extent (a time window, other frequencies, more samples) is a method taking
+    that argument (``rms_over``, ``peak_over``, ``psd_at``, ...). ``to_dataframe()`` gives
+    one row per value of ``rms`` and ``peak`` (column ``statistic``), never the product of
+    the dimensions; ``plot()`` draws the history (or the PSD where there is no history).
+    """
+
+    @property
+    def rms(self) -> xr.Dataset: ...
+
+    @property
+    def peak(self) -> xr.Dataset: ...
+
+    @property
+    def history(self) -> xr.Dataset | None: ...
+
+    @property
+    def psd(self) -> xr.Dataset: ...
+
+    def to_dataframe(self) -> pd.DataFrame: ...
+
+    def plot(self, quantity: str | None = None, *, ax: Axes | None = None) -> Figure: ...
+
+
+class ResultAccessors:
+    """``to_dataframe()`` and ``plot()`` of :class:`SolverResult`, from its accessors."""
+
+    __slots__ = ()
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per value of ``rms`` and ``peak`` (where there is one): ``statistic``,
+        ``quantity``, ``car``, ``location``, ``x_m``, other coordinates, ``value``, ``unit``."""
+        result: Any = self
+        stats: dict[str, xr.Dataset] = {"rms": result.rms}
+        with contextlib.suppress(SolverError):
+            stats["peak"] = result.peak
+        frames = []
+        for name, ds in stats.items():
+            df = tidy_frame(ds)
+            df.insert(0, "statistic", name)
+            frames.append(df)
+        return pd.concat(frames, ignore_index=True)
+
+    def _plot_data(self) -> tuple[xr.Dataset, str]:
+        result: Any = self
+        try:
+            history = result.history
+        except SolverError:
+            history = None
+        if history is not None:
+            return history, "time"
+        return result.psd, "frequency"
+
+    def plot(self, quantity: str | None = None, *, ax: Axes | None = None) -> Figure:
+        """A figure of ``quantity`` (default: the first variable) against time (the
+        history) or frequency (the PSD, where there is no history), one line per
+        location."""
+        data, x = self._plot_data()
+        name = quantity or str(next(iter(data.data_vars)))
+        if name not in data.data_vars:
+            raise GuidewayValueError(
+                "quantity", name, f"must be one of {sorted(map(str, data.data_vars))}"
+            )
+        da = data[name]
+        if ax is None:
+            fig, axes = _figure(1)
+            ax = axes[0, 0]
+        else:
+            fig = ax.get_figure(root=True)  # type: ignore[assignment]
+        values = da.transpose(x, ...).values.reshape(da.sizes[x], -1)
+        ax.plot(data[x].values, values)
+        if x == "frequency":
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        ax.set_xlabel(f"{x} [{data[x].attrs.get('units', '')}]")
+        ax.set_ylabel(f"{name} [{da.attrs.get('units', '')}]")
+        return fig

@@ -23,8 +23,8 @@ The vehicle starts at rest in static equilibrium on the profile at its starting 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -33,12 +33,19 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, check_positive
 from guideway.models.equations import LinearModel, assemble
+from guideway.models.linear_system import momentum_state_space, vehicle_poles
+from guideway.models.profiles import GuidewayProfile
+from guideway.models.span_profiles import PeriodicProfile
 from guideway.models.vehicle import Car, Train
-from guideway.solvers.random import system_poles
 from guideway.solvers.results import (
     DISPLACEMENT_VARIABLES,
+    ResultAccessors,
+    ResultDataset,
     add_displacements,
+    as_result,
+    callable_dataset,
     displacement_rows,
+    history_psd,
     outputs_to_dataset,
 )
 
@@ -61,25 +68,11 @@ _PAD_NODES, _PAD_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 
 def input_state_space(model: LinearModel, design: int = 0) -> tuple[FloatArray, ...]:
-    """``(A, B, C, D, E)`` of states ``[q, p]``, input ``u``: ``y = C x + D u + E u'_reg``
-    (the impulse of ``u'`` at a jump excluded)."""
-    m = model.mass[design]
-    c, k = model.damping[design], model.stiffness[design]
-    kg, cg = model.input_stiffness[design], model.input_damping[design]
-    n = m.shape[0]
-    minv = np.linalg.inv(m)
-    a = np.block([[np.zeros((n, n)), minv], [-k, -c @ minv]])
-    b = np.vstack([minv @ cg, kg - c @ minv @ cg])
-    # q' = minv p + minv cg u ; q''_reg = minv(-c q' - k q + kg u)
-    qd_x = np.hstack([np.zeros((n, n)), minv])
-    qd_u = minv @ cg
-    qdd_x = minv @ (-c @ qd_x - np.hstack([k, np.zeros((n, n))]))
-    qdd_u = minv @ (-c @ qd_u + kg)
-    yq, yv, ya = model.y_q[design], model.y_v[design], model.y_a[design]
-    c_out = yq @ np.hstack([np.eye(n), np.zeros((n, n))]) + yv @ qd_x + ya @ qdd_x
-    d_out = yv @ qd_u + ya @ qdd_u + model.w_u
-    e_out = ya @ minv @ cg + model.w_v
-    return a, b, c_out, d_out, e_out
+    """``(A, B, C, D, E)`` of :func:`guideway.models.linear_system.momentum_state_space`
+    (states ``[q, p]``, input ``u``, ``y = C x + D u + E u'_reg``), as plain arrays of one
+    design; kept for callers of the tuple form."""
+    system = momentum_state_space(model, design)
+    return system.a[0], system.b[0], system.c[0], system.d[0], system.e[0]
 
 
 def discretise(
@@ -99,14 +92,16 @@ def discretise(
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TimeResponse:
-    """Time histories of every output.
+class TimeResponse(ResultAccessors):
+    """Time histories of every output (the accessors of
+    :class:`~guideway.solvers.results.SolverResult`).
 
     ``history`` holds the values at each sample (right limits where an output jumps),
     ``history_left`` the left limits; they differ only at samples where an input steps.
     Besides the model's outputs both carry the absolute body ``displacement`` at every
     reported point [m, up] and each car's ``heave`` [m] and ``pitch`` [rad] (from static
-    equilibrium on a rigid level guideway).
+    equilibrium on a rigid level guideway). ``rms`` and ``peak`` are over the whole run;
+    :meth:`rms_over` and :meth:`peak_over` over a window.
     """
 
     history: xr.Dataset
@@ -133,7 +128,24 @@ class TimeResponse:
     def window(self, start_s: float, end_s: float | None = None) -> xr.Dataset:
         return self.history.isel(time=self._mask(start_s, end_s))
 
-    def rms(self, start_s: float = 0.0, end_s: float | None = None) -> xr.Dataset:
+    @functools.cached_property
+    def rms(self) -> xr.Dataset:
+        """RMS over the whole run (:meth:`rms_over`); calling it, the method form of
+        earlier versions, is deprecated."""
+        return callable_dataset(self.rms_over(), "TimeResponse.rms", "rms_over", self.rms_over)
+
+    @functools.cached_property
+    def peak(self) -> xr.Dataset:
+        """Largest ``|y|`` over the whole run (:meth:`peak_over`); calling it is deprecated."""
+        return callable_dataset(self.peak_over(), "TimeResponse.peak", "peak_over", self.peak_over)
+
+    @functools.cached_property
+    def psd(self) -> xr.Dataset:
+        """Welch estimate of the PSDs of the history
+        (:func:`~guideway.solvers.results.history_psd`)."""
+        return history_psd(self._outputs(self.history).drop_vars("train_position_m"))
+
+    def rms_over(self, start_s: float = 0.0, end_s: float | None = None) -> ResultDataset:
         """RMS over ``[start_s, end_s]``: trapezoidal in time, each interval from the right
         limit at its start to the left limit at its end (exact at steps)."""
         idx = np.flatnonzero(self._mask(start_s, end_s))
@@ -145,14 +157,14 @@ class TimeResponse:
             right.drop_vars(["time", "train_position_m"]) ** 2
             + left.drop_vars(["time", "train_position_m"]) ** 2
         ) / 2
-        return np.sqrt((sq * dt).sum("time") / (t[-1] - t[0]))
+        return as_result(np.sqrt((sq * dt).sum("time") / (t[-1] - t[0])))
 
-    def peak(self, start_s: float = 0.0, end_s: float | None = None) -> xr.Dataset:
+    def peak_over(self, start_s: float = 0.0, end_s: float | None = None) -> ResultDataset:
         """Largest ``|y|`` over the window (both limits at steps)."""
         mask = self._mask(start_s, end_s)
         right = abs(self._outputs(self.history).isel(time=mask)).max("time")
         left = abs(self._outputs(self.history_left).isel(time=mask)).max("time")
-        return xr.concat([right, left], dim="limit").max("limit")
+        return as_result(xr.concat([right, left], dim="limit").max("limit"))
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -176,7 +188,7 @@ class TimeDomainSolver:
         self,
         vehicle: Car | Train,
         *,
-        profile: Any,
+        profile: GuidewayProfile,
         speed_m_per_s: float,
         duration_s: float,
         start_m: float = 0.0,
@@ -190,7 +202,7 @@ class TimeDomainSolver:
         model = assemble(
             vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
         )
-        poles = system_poles(model, finite_run=True)
+        poles = vehicle_poles(model, finite_run=True)
         f_max = float(np.abs(poles).max()) / (2 * np.pi)
         dt = check_positive("time_step_s", self.time_step_s or 1.0 / (100.0 * max(f_max, 1e-300)))
         # a shortened final step ends the run at duration_s exactly (never past the profile)
@@ -202,7 +214,7 @@ class TimeDomainSolver:
 
 def simulate(
     model: LinearModel,
-    profile: Any,
+    profile: GuidewayProfile,
     speed: float,
     t: FloatArray,
     *,
@@ -217,30 +229,23 @@ def simulate(
     profile under the starting position.
     """
     dt = float(t[1] - t[0])
-    a, b, c_out, d_out, e_out = input_state_space(model, design)
-    phi, g0, g1 = discretise(a, b, dt)
+    system = momentum_state_space(model, design)
     x_train = np.asarray(start_m + speed * t, dtype=np.float64)
     eps = 1e-9 * dt * speed
     u_right = pad_inputs(profile, model, x_train + eps)  # (N+1, m): u(t_n+)
     u_left = pad_inputs(profile, model, x_train - eps)  # u(t_n-)
-    forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
-    last = float(t[-1] - t[-2])
-    last_phi = phi
-    if t.size > 2 and abs(last - dt) > 1e-9 * dt:
-        last_phi, lg0, lg1 = discretise(a, b, last)
-        forcing[-1] = u_right[-2] @ lg0.T + u_left[-1] @ lg1.T
     n = model.n_dof
-    x = np.zeros((t.size, 2 * n))
     if initial_state is None:
-        x[0, :n] = np.linalg.solve(
-            model.stiffness[design], model.input_stiffness[design] @ u_right[0]
+        initial_state = np.concatenate(
+            [
+                np.linalg.solve(
+                    model.stiffness[design], model.input_stiffness[design] @ u_right[0]
+                ),
+                -model.input_damping[design] @ u_right[0],
+            ]
         )
-        x[0, n:] = -model.input_damping[design] @ u_right[0]
-    else:
-        x[0] = initial_state
-    for i in range(t.size - 2):
-        x[i + 1] = phi @ x[i] + forcing[i]
-    x[-1] = last_phi @ x[-2] + forcing[-1]
+    x = _step_states(system.a[0], system.b[0], t, u_right, u_left, initial_state)
+    c_out, d_out, e_out = system.c[0], system.d[0], system.e[0]
     rate_right = speed * pad_gradients(profile, model, x_train + eps)
     rate_left = speed * pad_gradients(profile, model, x_train - eps)
     y_right = x @ c_out.T + u_right @ d_out.T + rate_right @ e_out.T
@@ -268,8 +273,34 @@ def simulate(
     )
 
 
+def _step_states(
+    a: FloatArray,
+    b: FloatArray,
+    t: FloatArray,
+    u_right: FloatArray,
+    u_left: FloatArray,
+    initial_state: FloatArray,
+) -> FloatArray:
+    """States (T, 2n) by the exact first-order-hold recursion ``x+ = Phi x + G0 u_n+ +
+    G1 u_(n+1)-`` (:func:`discretise`), the last step shortened where ``t`` ends so."""
+    dt = float(t[1] - t[0])
+    phi, g0, g1 = discretise(a, b, dt)
+    forcing = u_right[:-1] @ g0.T + u_left[1:] @ g1.T
+    last = float(t[-1] - t[-2])
+    last_phi = phi
+    if t.size > 2 and abs(last - dt) > 1e-9 * dt:
+        last_phi, lg0, lg1 = discretise(a, b, last)
+        forcing[-1] = u_right[-2] @ lg0.T + u_left[-1] @ lg1.T
+    x = np.zeros((t.size, a.shape[0]))
+    x[0] = initial_state
+    for i in range(t.size - 2):
+        x[i + 1] = phi @ x[i] + forcing[i]
+    x[-1] = last_phi @ x[-2] + forcing[-1]
+    return x
+
+
 def periodic_steady_state(
-    model: LinearModel, profile: Any, speed: float, n_samples: int, *, design: int = 0
+    model: LinearModel, profile: PeriodicProfile, speed: float, n_samples: int, *, design: int = 0
 ) -> TimeResponse:
     """One period of the exact periodic steady state, by time integration.
 
@@ -281,14 +312,14 @@ def periodic_steady_state(
     t = np.linspace(0.0, period, n_samples + 1)
     n2 = 2 * model.n_dof
     from_rest = simulate(model, profile, speed, t, initial_state=np.zeros(n2), design=design)
-    a, b, *_ = input_state_space(model, design)
-    phi, _, _ = discretise(a, b, float(t[1] - t[0]))
+    system = momentum_state_space(model, design)
+    phi, _, _ = discretise(system.a[0], system.b[0], float(t[1] - t[0]))
     phi_t = np.linalg.matrix_power(phi, n_samples)
     x0 = np.linalg.solve(np.eye(n2) - phi_t, from_rest.final_state)
     return simulate(model, profile, speed, t, initial_state=x0, design=design)
 
 
-def pad_gradients(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+def pad_gradients(profile: GuidewayProfile, model: LinearModel, x_train: FloatArray) -> FloatArray:
     """``dz/dx`` under every suspension, jumps excluded (pad average where pads are finite)."""
     x = x_train[:, None] + model.input_positions_m[None, :]
     slope = getattr(profile, "gradient", None)
@@ -302,7 +333,7 @@ def pad_gradients(profile: Any, model: LinearModel, x_train: FloatArray) -> Floa
     return s
 
 
-def pad_inputs(profile: Any, model: LinearModel, x_train: FloatArray) -> FloatArray:
+def pad_inputs(profile: GuidewayProfile, model: LinearModel, x_train: FloatArray) -> FloatArray:
     """Elevation under every suspension (pad-averaged where pads are finite)."""
     x = x_train[:, None] + model.input_positions_m[None, :]
     u = np.asarray(profile.elevation(x), dtype=float)

@@ -44,12 +44,11 @@ import xarray as xr
 from guideway.errors import GuidewayValueError, SolverError, check_positive
 from guideway.metrics.comfort import comfort_time_domain
 from guideway.models.equations import assemble
+from guideway.models.linear_system import momentum_state_space, vehicle_poles
 from guideway.models.spectra import sample_profile
 from guideway.models.vehicle import Car, Train
-from guideway.solvers.random import system_poles
 from guideway.solvers.time_domain import (
     discretise,
-    input_state_space,
     pad_gradients,
     pad_inputs,
 )
@@ -148,7 +147,8 @@ def _rigid_chunk(setup: _RigidSetup, resolved: dict[str, Any]) -> dict[str, floa
     """Run the seeds of one chunk together; metrics keyed ``metric|point|seed``."""
     seeds = [int(s) for s in resolved["seeds"]]
     model = assemble(setup.vehicle)
-    a, b, c_out, d_out, e_out = input_state_space(model)
+    system = momentum_state_space(model)
+    a, b, c_out, d_out, e_out = system.a[0], system.b[0], system.c[0], system.d[0], system.e[0]
     dt = setup.time_step_s
     phi, g0, g1 = discretise(a, b, dt)
     n_steps = round((setup.warm_s + setup.duration_s) / dt)
@@ -313,7 +313,7 @@ def monte_carlo_rigid(
     if not lo < hi:
         raise GuidewayValueError("band_hz", band_hz, "needs low < high")
     _check_common(amplitudes, runs_per_case)
-    system_poles(assemble(vehicle))  # undamped or unstable vehicles: a clear error first
+    vehicle_poles(assemble(vehicle))  # undamped or unstable vehicles: a clear error first
     dt = time_step_s or 1.0 / (12.5 * hi)
     dx = spacing_m or speed * dt
     setup = _RigidSetup(

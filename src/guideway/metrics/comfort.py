@@ -69,7 +69,7 @@ import xarray as xr
 from guideway.errors import GuidewayValueError, check_positive
 from guideway.metrics.ride import third_octave_bands
 from guideway.metrics.weighting import FrequencyWeighting, get_weighting
-from guideway.models.linear_system import StateSpace, held_still_matrix, velocity_state_space
+from guideway.models.linear_system import StateSpace, vehicle_poles, velocity_state_space
 from guideway.models.profiles import RandomRoughness
 from guideway.solvers.frequency import frequency_response_array
 from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
@@ -199,7 +199,7 @@ def _adaptive(
     extra_weight: Any = None,
 ) -> FloatArray:
     model = response.model
-    poles = np.linalg.eigvals(held_still_matrix(model, [design])[0])
+    poles = vehicle_poles(model, designs=[design])[0]
     fd = np.abs(poles.imag) / (2 * np.pi)
     breaks = [fd[fd > 0]]
     if weighting is not None:

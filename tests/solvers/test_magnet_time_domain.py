@@ -33,7 +33,7 @@ def relative_difference(amplitude_m: float, duration_s: float = 3.0) -> float:
     ]
     assert not any(r.touchdown for r in runs)
     a = [
-        r.result["body_acceleration_m_s2"].sel(time=slice(duration_s / 2, None)).values
+        r.result["body_acceleration_m_s2"].sel(time=slice(duration_s / 2, None)).values[:, 0]
         for r in runs
     ]
     return float(np.sqrt(np.mean((a[0] - a[1]) ** 2) / np.mean(a[1] ** 2)))

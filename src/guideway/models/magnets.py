@@ -69,6 +69,7 @@ __all__ = [
     "GRAVITY_M_S2",
     "EdsLevitation",
     "EdsLinearisation",
+    "EdsSuspension",
     "EmsGapController",
     "EmsLinearisation",
     "EmsMagnet",
@@ -185,6 +186,11 @@ class EmsGapController:
         ``f_c`` [Hz] of the inner current loop.
     voltage_limit_v
         ``V_max`` [V] of the amplifier.
+    integral_gain_a_per_m_s
+        ``k_i`` [A/(m s)] of the optional integral action ``+ k_i int (g - g_0) dt``
+        (default 0: PD). It removes the steady gap offset under a constant disturbance
+        (a grade, a payload change); the equivalent Model IV has no such term, so with
+        ``k_i != 0`` the linearisation is Model IV plus an integrator.
     """
 
     gap_gain_a_per_m: float
@@ -192,9 +198,15 @@ class EmsGapController:
     velocity_gain_a_s_per_m: float
     current_bandwidth_hz: float = 1000.0
     voltage_limit_v: float = 1000.0
+    integral_gain_a_per_m_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("gap_gain_a_per_m", "gap_rate_gain_a_s_per_m", "velocity_gain_a_s_per_m"):
+        for name in (
+            "gap_gain_a_per_m",
+            "gap_rate_gain_a_s_per_m",
+            "velocity_gain_a_s_per_m",
+            "integral_gain_a_per_m_s",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise GuidewayValueError(name, v, "must be a finite number")
@@ -206,8 +218,9 @@ class EmsGapController:
 class EmsLinearisation:
     """The EMS suspension (body + magnet + coil) linearised about its operating point.
 
-    ``state_matrix`` acts on ``[z_s, z_u, v_s, v_u, i - i_0]``; ``input_matrix`` on
-    ``[z_g, dz_g/dt]``. ``suspension`` is the equivalent Model IV (ideal current loop).
+    ``state_matrix`` acts on ``[z_s, z_u, v_s, v_u, i - i_0]`` (and ``int (g - g_0) dt``
+    with integral action); ``input_matrix`` on ``[z_g, dz_g/dt]``. ``suspension`` is the
+    equivalent Model IV (ideal current loop).
     """
 
     state_matrix: npt.NDArray[np.float64]
@@ -342,9 +355,11 @@ class EmsSuspension:
         current_bandwidth_hz: float = 1000.0,
         voltage_limit_v: float = 1000.0,
         touchdown_clearance_m: float = 0.0,
+        integral_gain_a_per_m_s: float = 0.0,
     ) -> EmsSuspension:
         """Tune the gains so that the linearisation is the Model IV ``design`` (target
-        ``f_u``, ``zeta_u``, ``zeta_a``; secondary ``f_s``, ``zeta_s`` as given)."""
+        ``f_u``, ``zeta_u``, ``zeta_a``; secondary ``f_s``, ``zeta_s`` as given); an
+        integral gain, if given, is added unchanged (and checked for stability)."""
         if design.model is not SuspensionModel.IV:
             raise GuidewayValueError("model", str(design.model), "an EMS design is Model IV")
         phys = design.to_physical(sprung_mass_kg)
@@ -358,6 +373,7 @@ class EmsSuspension:
             velocity_gain_a_s_per_m=phys.absolute_damping / f_i,
             current_bandwidth_hz=current_bandwidth_hz,
             voltage_limit_v=voltage_limit_v,
+            integral_gain_a_per_m_s=integral_gain_a_per_m_s,
         )
         return cls(
             magnet=magnet,
@@ -385,11 +401,18 @@ class EmsSuspension:
         )
 
     def rhs_terms(
-        self, z_u: float, v_u: float, current_a: float, z_g: float, v_g: float
+        self,
+        z_u: float,
+        v_u: float,
+        current_a: float,
+        z_g: float,
+        v_g: float,
+        gap_integral_m_s: float = 0.0,
     ) -> tuple[float, float, float, float]:
         """Nonlinear magnet terms: ``(gap [m], magnet force - weight [N], di/dt [A/s],
         voltage demand [V])`` at module deviation ``z_u``, velocity ``v_u``, current and
-        guideway ``z_g``, ``dz_g/dt`` (deviations from the static equilibrium)."""
+        guideway ``z_g``, ``dz_g/dt`` (deviations from the static equilibrium) and, with
+        integral action, ``int (g - g_0) dt`` [m s]."""
         g0 = self.nominal_gap_m
         gap = g0 + z_g - z_u
         gap_rate = v_g - v_u
@@ -400,6 +423,7 @@ class EmsSuspension:
             + c.gap_gain_a_per_m * (gap - g0)
             + c.gap_rate_gain_a_s_per_m * gap_rate
             - c.velocity_gain_a_s_per_m * v_u
+            + c.integral_gain_a_per_m_s * gap_integral_m_s
         )
         k = self.magnet.force_constant_n_m2_per_a2
         # below 5 % of g_0 the force is held at its 5 % value: the run stops at touchdown,
@@ -421,29 +445,34 @@ class EmsSuspension:
     def _rhs(
         self, x: npt.NDArray[np.float64], u: npt.NDArray[np.float64]
     ) -> npt.NDArray[np.float64]:
-        z_s, z_u, v_s, v_u, di0 = x
+        z_s, z_u, v_s, v_u, di0 = x[:5]
+        integral = x[5] if x.size > 5 else 0.0
         i = self.steady_current_a + di0
-        _, f_mag, di, _ = self.rhs_terms(z_u, v_u, i, u[0], u[1])
+        gap, f_mag, di, _ = self.rhs_terms(z_u, v_u, i, u[0], u[1], integral)
         f_sec = self.secondary_stiffness_n_per_m * (
             z_u - z_s
         ) + self.secondary_damping_n_s_per_m * (v_u - v_s)
-        return np.array(
-            [v_s, v_u, f_sec / self.sprung_mass_kg, (f_mag - f_sec) / self.magnet_mass_kg, di]
-        )
+        out = [v_s, v_u, f_sec / self.sprung_mass_kg, (f_mag - f_sec) / self.magnet_mass_kg, di]
+        if x.size > 5:
+            out.append(gap - self.nominal_gap_m)
+        return np.array(out)
 
     def _linearise(
         self,
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.complex128]]:
         # central differences of the nonlinear right-hand side: the linearisation *of the
         # model that is simulated*, not of the formulas above
-        x0, u0 = np.zeros(5), np.zeros(2)
-        scales = np.array([1e-7, 1e-7, 1e-6, 1e-6, 1e-5 * max(self.steady_current_a, 1.0)])
-        a = np.empty((5, 5))
-        for j in range(5):
-            d = np.zeros(5)
+        n = 6 if self.controller.integral_gain_a_per_m_s != 0.0 else 5
+        x0, u0 = np.zeros(n), np.zeros(2)
+        scales = np.array(
+            [1e-7, 1e-7, 1e-6, 1e-6, 1e-5 * max(self.steady_current_a, 1.0), 1e-8][:n]
+        )
+        a = np.empty((n, n))
+        for j in range(n):
+            d = np.zeros(n)
             d[j] = scales[j]
             a[:, j] = (self._rhs(x0 + d, u0) - self._rhs(x0 - d, u0)) / (2 * scales[j])
-        b = np.empty((5, 2))
+        b = np.empty((n, 2))
         for j, h in enumerate((1e-7, 1e-6)):
             d = np.zeros(2)
             d[j] = h
@@ -471,6 +500,7 @@ def _fmt_gains(c: EmsGapController) -> str:
     return (
         f"k_p={c.gap_gain_a_per_m:.6g} A/m, k_d={c.gap_rate_gain_a_s_per_m:.6g} A s/m, "
         f"k_v={c.velocity_gain_a_s_per_m:.6g} A s/m, f_c={c.current_bandwidth_hz:g} Hz"
+        + (f", k_i={c.integral_gain_a_per_m_s:.6g} A/(m s)" if c.integral_gain_a_per_m_s else "")
     )
 
 
@@ -609,4 +639,102 @@ class EdsLevitation:
             drag_n=float(self.drag_n(h0, speed_m_per_s)),
             suspension=sus,
             design=sus.to_design(sprung_mass_kg),
+        )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class EdsSuspension:
+    """One EDS suspension: body share ``m_s`` on a secondary spring/damper and a magnet
+    module ``m_u`` levitated by :class:`EdsLevitation` over the guideway, with an optional
+    added (passive or active) damper ``B_add`` between module and guideway.
+
+    The gap ``h`` is the module's height above the guideway (``h = h_0 + z_u - z_g``); the
+    nominal gap ``h_0(v)`` depends on the speed. In time-domain runs the lift follows its
+    quasi-static value with the eddy-current lag ``tau``:
+    ``tau dF/dt = F_lift(h, v) - F`` (``F = F_lift`` when ``tau = 0``), and the module also
+    feels ``B_add (dz_g/dt - dz_u/dt)``; linearised this is :meth:`EdsLevitation.linearise`.
+    """
+
+    levitation: EdsLevitation
+    sprung_mass_kg: float
+    magnet_mass_kg: float
+    secondary_stiffness_n_per_m: float
+    secondary_damping_n_s_per_m: float
+    added_damping_n_s_per_m: float = 0.0
+    touchdown_clearance_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("sprung_mass_kg", self.sprung_mass_kg)
+        check_positive("magnet_mass_kg", self.magnet_mass_kg)
+        check_positive("secondary_stiffness_n_per_m", self.secondary_stiffness_n_per_m)
+        check_nonnegative("secondary_damping_n_s_per_m", self.secondary_damping_n_s_per_m)
+        check_nonnegative("added_damping_n_s_per_m", self.added_damping_n_s_per_m)
+        check_nonnegative("touchdown_clearance_m", self.touchdown_clearance_m)
+
+    @property
+    def weight_n(self) -> float:
+        """``(m_s + m_u) g`` [N]."""
+        return (self.sprung_mass_kg + self.magnet_mass_kg) * GRAVITY_M_S2
+
+    def nominal_gap_m(self, speed_m_per_s: float) -> float:
+        """``h_0(v)`` [m] where the lift carries the weight."""
+        return self.levitation.nominal_gap_m(self.weight_n, speed_m_per_s)
+
+    def linearise(self, speed_m_per_s: float) -> EdsLinearisation:
+        """Model II/III equivalent at ``speed``; refuses a net negative damping (unstable)
+        and a nominal gap at or below the touchdown clearance."""
+        lin = self.levitation.linearise(
+            speed_m_per_s=speed_m_per_s,
+            sprung_mass_kg=self.sprung_mass_kg,
+            magnet_mass_kg=self.magnet_mass_kg,
+            secondary_stiffness_n_per_m=self.secondary_stiffness_n_per_m,
+            secondary_damping_n_s_per_m=self.secondary_damping_n_s_per_m,
+            added_damping_n_s_per_m=self.added_damping_n_s_per_m,
+        )
+        if lin.nominal_gap_m <= self.touchdown_clearance_m:
+            raise GuidewayValueError(
+                "speed_m_per_s",
+                speed_m_per_s,
+                f"the EDS gap at this speed ({lin.nominal_gap_m:.6g} m) is at or below the "
+                f"touchdown clearance ({self.touchdown_clearance_m:g} m): the car does not "
+                "lift off; run faster",
+            )
+        return lin
+
+    @classmethod
+    def from_design(
+        cls,
+        design: SuspensionDesign,
+        *,
+        sprung_mass_kg: float,
+        characteristic_speed_m_per_s: float,
+        field_wavelength_m: float | None = None,
+        touchdown_clearance_m: float = 0.0,
+    ) -> EdsSuspension:
+        """The EDS suspension whose high-speed limit is the Model II/III ``design``: the
+        high-speed gap ``h_inf = g / (2 pi f_u)^2`` [NMI92 eq. 2.1] sets the lift constant
+        ``C = W h_inf``; Model III's ``zeta_u`` becomes the added damper (plus the lag's
+        negative damping ``K tau`` at high speed, so the net high-speed damping is the
+        design's)."""
+        if design.model not in (SuspensionModel.II, SuspensionModel.III):
+            raise GuidewayValueError("model", str(design.model), "an EDS design is Model II or III")
+        phys = design.to_physical(sprung_mass_kg)
+        weight = (sprung_mass_kg + phys.magnet_mass) * GRAVITY_M_S2
+        assert design.f_u_hz is not None
+        h_inf = GRAVITY_M_S2 / (2.0 * math.pi * design.f_u_hz) ** 2
+        lev = EdsLevitation.for_gap(
+            weight_n=weight,
+            high_speed_gap_m=h_inf,
+            characteristic_speed_m_per_s=characteristic_speed_m_per_s,
+            field_wavelength_m=field_wavelength_m,
+        )
+        added = phys.magnetic_damping + (weight / h_inf) * lev.lag_time_constant_s
+        return cls(
+            levitation=lev,
+            sprung_mass_kg=sprung_mass_kg,
+            magnet_mass_kg=phys.magnet_mass,
+            secondary_stiffness_n_per_m=phys.secondary_stiffness,
+            secondary_damping_n_s_per_m=phys.secondary_damping,
+            added_damping_n_s_per_m=added,
+            touchdown_clearance_m=touchdown_clearance_m,
         )

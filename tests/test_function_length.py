@@ -24,7 +24,6 @@ SOLVERS_LIMIT_LINES = 60
 BEING_SPLIT: dict[str, str] = {
     "guideway.studies.sweeps.run_sweep": "perf",
     "guideway.io.runner.run_scenario": "magnets",
-    "guideway.solvers.magnet_time_domain.simulate_ems_car": "magnets",
 }
 
 

@@ -342,6 +342,8 @@ def run(scenario: Path, out_dir: Path | None, plots: bool | None) -> None:
       rms_coupled, peak_coupled, history_coupled, deflection_coupled,
       third_octave_coupled, comfort_coupled.csv  a flexible [guideway] (coupled run,
                                                  with sampled [roughness] if given)
+      magnet_summary.csv, events.csv, magnet_history   [magnets] (nonlinear EMS/EDS
+                                                 runs; touchdown events; docs/magnets.md)
     Figures with plots = true (or --plots). Files: docs/outputs.md.
     """
     from guideway.io.runner import run_scenario
@@ -383,9 +385,36 @@ def run(scenario: Path, out_dir: Path | None, plots: bool | None) -> None:
         )
     if summary.flexible is not None:
         _echo_flexible(summary, g)
+    if summary.magnets is not None:
+        _echo_magnets(summary)
     for note in summary.notes:
         click.echo(f"  {note}")
     click.echo(f"Wrote {', '.join(str(p) for p in summary.written)}")
+
+
+def _echo_magnets(summary: object) -> None:
+    """The magnet runs: per speed, car and suspension the gap statistics, and every
+    touchdown event (the run stopped there)."""
+    frame = summary.magnets  # type: ignore[attr-defined]
+    events = summary.events  # type: ignore[attr-defined]
+    for rec in frame.to_dict(orient="records"):
+        click.echo(
+            f"  magnets ({rec['type']}) at {rec['speed_m_per_s']:g} m/s, {rec['car']} "
+            f"{rec['suspension']}: nominal gap {rec['nominal_gap_m'] * 1000:.3f} mm, minimum "
+            f"{rec['min_gap_m'] * 1000:.3f} mm at x = {rec['position_m']:.4g} m, largest "
+            f"deviation {rec['gap_deviation_over_nominal_max']:.1%} of nominal; peak body "
+            f"acceleration {rec['body_acc_peak_g']:.4f} g"
+        )
+    if events is None or events.empty:
+        click.echo("  no touchdown")
+        return
+    for rec in events.to_dict(orient="records"):
+        at = f" at {rec['speed_m_per_s']:g} m/s" if "speed_m_per_s" in rec else ""
+        click.echo(
+            f"  TOUCHDOWN{at}: {rec['car']} {rec['suspension']} at t = {rec['time_s']:.4f} s, "
+            f"x = {rec['position_m']:.3f} m, gap {rec['gap_m'] * 1000:.3f} mm; that run "
+            "stopped there (events.csv)"
+        )
 
 
 def _echo_flexible(summary: object, g: float) -> None:

@@ -35,7 +35,8 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, ScenarioError, SolverError
 from guideway.files import atomic_output, prepare_output_dir
-from guideway.io.pipeline import single_profile_scenario, solve_scenario
+from guideway.io.magnet_scenario import run_magnets
+from guideway.io.pipeline import ScenarioResult, single_profile_scenario, solve_scenario
 from guideway.io.results import dataset_to_frame, write_dataset
 from guideway.io.scenario import Scenario
 from guideway.metrics.comfort import comfort_frequency_domain
@@ -62,144 +63,215 @@ class RunSummary:
     flexible_points: pd.DataFrame | None = None
     #: one line per run saying how long it ran (e.g. across a measured profile)
     notes: list[str] = dataclasses.field(default_factory=list)
+    #: ``[magnets]`` runs: per speed, car and suspension (``magnet_summary.csv``), or None
+    magnets: pd.DataFrame | None = None
+    #: ``[magnets]`` runs: the touchdown events (``events.csv``; empty if none), or None
+    events: pd.DataFrame | None = None
 
 
 def run_scenario(sc: Scenario, out: Path, *, plots: bool | None = None) -> RunSummary:
-    """Compute everything the scenario asks for (:func:`guideway.io.pipeline.solve_scenario`)
-    and write it to ``out`` (each file written atomically: a file under its final name is
-    always complete)."""
+    """Compute everything the scenario asks for (:func:`guideway.io.pipeline.solve_scenario`,
+    or the magnet runs of ``[magnets]``) and write it to ``out`` (each file written
+    atomically: a file under its final name is always complete)."""
     prepare_output_dir(out)
+    want_plots = sc.outputs.plots if plots is None else plots
+    if sc.magnets is not None:
+        return _run_magnets(sc, out, want_plots)
     result = solve_scenario(sc)
     formats: list[str] = list(sc.outputs.formats)
-    vehicle = result.vehicle
-    speed = sc.operation.speed_m_per_s
-    want_plots = sc.outputs.plots if plots is None else plots
     written: list[Path] = []
-    rms: dict[str, pd.DataFrame] = {}
-    comfort_frame = None
     computed = result.rms()
     # files in the order: random, then coupled or periodic (and combined), then measured
     datasets: dict[str, xr.Dataset] = {}
     notes: list[str] = []
     if "rms_random" in computed:
         datasets["rms_random"] = computed["rms_random"]
-
-    response = result.random
-    if response is not None:
-        if sc.outputs.third_octave:
-            bands = third_octave_rms(response)
-            written += write_dataset(_finite("third_octave", bands), out / "third_octave", formats)
-            comfort = comfort_assessment(bands)
-            comfort_frame = comfort["worst_ratio"].to_dataframe(name="worst_ratio").reset_index()
-            comfort_frame["worst_band_nominal_hz"] = comfort["worst_band_nominal_hz"].values
-            comfort_frame["passes_iso2631_reduced_comfort"] = comfort["passes_all"].values
-            with atomic_output(out / "comfort.csv") as tmp:
-                comfort_frame.to_csv(tmp, index=False)
-            written.append(out / "comfort.csv")
-            if want_plots:
-                written.append(_third_octave_plot(plain_text(sc.name), bands, comfort, out))
-        if sc.comfort is not None:
-            standards = comfort_frequency_domain(response, standards=sc.comfort.standards)
-            frame = standards.to_dataframe().reset_index()
-            with atomic_output(out / "comfort_standards.csv") as tmp:
-                frame.to_csv(tmp, index=False)
-            written.append(out / "comfort_standards.csv")
-
-    periodic = sc.periodic_profile()
-    flexible = result.guideway
-    coupled = result.coupled
-    if flexible is not None and coupled is not None:
-        sample = result.roughness_sample
-        sample_note = (
-            f"{sample.name}, seed {sc.roughness.seed if sc.roughness else 0}"
-            if sample is not None
-            else ""
+    comfort_frame = _random_outputs(sc, result, out, want_plots, written)
+    flexible_summary = flexible_points = None
+    if result.guideway is not None and result.coupled is not None:
+        flexible_summary, flexible_points = _coupled_outputs(
+            sc, result, out, want_plots, written, datasets
         )
-        datasets["rms_coupled"] = computed["rms_coupled"]
-        datasets["peak_coupled"] = coupled.peak
-        g = sc.outputs.standard_gravity
-        deflection, flexible_summary = _deflection_summary(coupled, vehicle, flexible, g, speed)
-        flexible_summary["roughness_sample"] = sample_note or "none"
-        written += write_dataset(
-            _finite("deflection_coupled", deflection), out / "deflection_coupled", formats
-        )
-        if coupled.history is not None:
-            written += write_dataset(
-                _finite("history_coupled", coupled.history), out / "history_coupled", formats
-            )
-            on_beams = _time_on_guideway(coupled.history, vehicle, flexible)
-            bands = history_third_octave_rms(
-                coupled.history, start_s=on_beams[0], end_s=on_beams[1],
-                low_hz=sc.outputs.band_hz[0], high_hz=sc.outputs.band_hz[1],
-            )  # fmt: skip
-            comfort_c = comfort_assessment(bands)
-            written += write_dataset(
-                _finite("third_octave_coupled", bands), out / "third_octave_coupled", formats
-            )
-            comfort_frame_c = _comfort_frame(comfort_c)
-            with atomic_output(out / "comfort_coupled.csv") as tmp:
-                comfort_frame_c.to_csv(tmp, index=False)
-            written.append(out / "comfort_coupled.csv")
-            flexible_points = _point_table(coupled, comfort_c, g)
-            gov = int(comfort_c.attrs["governing_point"])
-            flexible_summary.update(
-                comfort_worst_ratio=float(comfort_c.worst_ratio.max()),
-                comfort_worst_band_hz=float(comfort_c.worst_band_nominal_hz[gov]),
-                comfort_governing=f"car {int(bands.point_car[gov])} "
-                f"{bands.point_location.values[gov]!s}",
-                comfort_passes=str(bool(comfort_c.passes_all.all())),
-                comfort_window_s=f"{on_beams[0]:.3f}-{on_beams[1]:.3f}",
-            )
-            if want_plots:
-                y_star = float(flexible_summary["y_star_m"])
-                written += _coupled_plots(
-                    plain_text(sc.name), coupled, y_star, g, out, bands, comfort_c
-                )
-        else:
-            flexible_points = _point_table(coupled, None, g)
     elif result.periodic is not None:
-        history = result.periodic.time_history()
-        datasets["rms_periodic"] = computed["rms_periodic"]
-        datasets["peak_periodic"] = history.peak
-        if "rms_combined" in computed:
-            datasets["rms_combined"] = computed["rms_combined"]
-        written += write_dataset(
-            _finite("period_history", history.history), out / "period_history", formats
-        )
-        if want_plots and periodic is not None:
-            from guideway.plots.periodic import plot_period
-
-            fig, _ = plot_period(
-                history.history, periodic, title=f"{plain_text(sc.name)}: one period"
-            )
-            with atomic_output(out / "period.png") as tmp:
-                fig.savefig(tmp, dpi=130, format="png")
-            _release(fig)
-            written.append(out / "period.png")
+        _periodic_outputs(sc, result, out, want_plots, written, datasets)
     if result.measured is not None:
-        run = result.measured
-        profile = result.measured_profile
-        times = run.history["time"].values
-        notes.append(
-            f"measured profile: ran {run.duration_s:.6g} s ({speed * run.duration_s:.6g} m), "
-            f"from the rear suspension on the first sample ({profile.start_m:g} m) to the "
-            f"front one on the last ({profile.end_m:g} m); {times.size - 1} steps of "
-            f"{run.time_step_s:.4g} s, the last {times[-1] - times[-2]:.4g} s"
-        )
-        datasets["rms_measured"] = computed["rms_measured"]
-        datasets["peak_measured"] = run.peak
-        written += write_dataset(
-            _finite("history_measured", run.history), out / "history_measured", formats
-        )
-
+        notes.append(_measured_outputs(sc, result, out, written, datasets))
+    rms: dict[str, pd.DataFrame] = {}
     for name, ds in datasets.items():
         written += write_dataset(_finite(name, ds), out / name, formats)
         rms[name] = dataset_to_frame(ds)
     return RunSummary(
         rms=rms, comfort=comfort_frame, written=written, notes=notes,
-        flexible=flexible_summary if flexible is not None else None,
-        flexible_points=flexible_points if flexible is not None else None,
+        flexible=flexible_summary, flexible_points=flexible_points,
     )  # fmt: skip
+
+
+def _write_csv(frame: pd.DataFrame, path: Path, written: list[Path]) -> None:
+    with atomic_output(path) as tmp:
+        frame.to_csv(tmp, index=False)
+    written.append(path)
+
+
+def _random_outputs(
+    sc: Scenario, result: ScenarioResult, out: Path, want_plots: bool, written: list[Path]
+) -> pd.DataFrame | None:
+    """Third-octave bands, the ISO 2631 check and the comfort standards of the random run;
+    the comfort frame (or None)."""
+    response = result.random
+    if response is None:
+        return None
+    comfort_frame = None
+    if sc.outputs.third_octave:
+        bands = third_octave_rms(response)
+        written += write_dataset(
+            _finite("third_octave", bands), out / "third_octave", list(sc.outputs.formats)
+        )
+        comfort = comfort_assessment(bands)
+        comfort_frame = comfort["worst_ratio"].to_dataframe(name="worst_ratio").reset_index()
+        comfort_frame["worst_band_nominal_hz"] = comfort["worst_band_nominal_hz"].values
+        comfort_frame["passes_iso2631_reduced_comfort"] = comfort["passes_all"].values
+        _write_csv(comfort_frame, out / "comfort.csv", written)
+        if want_plots:
+            written.append(_third_octave_plot(plain_text(sc.name), bands, comfort, out))
+    if sc.comfort is not None:
+        standards = comfort_frequency_domain(response, standards=sc.comfort.standards)
+        _write_csv(standards.to_dataframe().reset_index(), out / "comfort_standards.csv", written)
+    return comfort_frame
+
+
+def _coupled_outputs(
+    sc: Scenario, result: ScenarioResult, out: Path, want_plots: bool, written: list[Path],
+    datasets: dict[str, xr.Dataset],
+) -> tuple[dict[str, float | str], pd.DataFrame]:  # fmt: skip
+    """The coupled run's files; its summary scalars and per-point table."""
+    coupled, flexible, vehicle = result.coupled, result.guideway, result.vehicle
+    assert coupled is not None
+    assert flexible is not None
+    formats: list[str] = list(sc.outputs.formats)
+    sample = result.roughness_sample
+    sample_note = (
+        f"{sample.name}, seed {sc.roughness.seed if sc.roughness else 0}" if sample else ""
+    )
+    datasets["rms_coupled"] = result.rms()["rms_coupled"]
+    datasets["peak_coupled"] = coupled.peak
+    g = sc.outputs.standard_gravity
+    deflection, summary = _deflection_summary(
+        coupled, vehicle, flexible, g, sc.operation.speed_m_per_s
+    )
+    summary["roughness_sample"] = sample_note or "none"
+    written += write_dataset(
+        _finite("deflection_coupled", deflection), out / "deflection_coupled", formats
+    )
+    if coupled.history is None:
+        return summary, _point_table(coupled, None, g)
+    written += write_dataset(
+        _finite("history_coupled", coupled.history), out / "history_coupled", formats
+    )
+    on_beams = _time_on_guideway(coupled.history, vehicle, flexible)
+    bands = history_third_octave_rms(
+        coupled.history, start_s=on_beams[0], end_s=on_beams[1],
+        low_hz=sc.outputs.band_hz[0], high_hz=sc.outputs.band_hz[1],
+    )  # fmt: skip
+    comfort_c = comfort_assessment(bands)
+    written += write_dataset(
+        _finite("third_octave_coupled", bands), out / "third_octave_coupled", formats
+    )
+    _write_csv(_comfort_frame(comfort_c), out / "comfort_coupled.csv", written)
+    gov = int(comfort_c.attrs["governing_point"])
+    summary.update(
+        comfort_worst_ratio=float(comfort_c.worst_ratio.max()),
+        comfort_worst_band_hz=float(comfort_c.worst_band_nominal_hz[gov]),
+        comfort_governing=f"car {int(bands.point_car[gov])} {bands.point_location.values[gov]!s}",
+        comfort_passes=str(bool(comfort_c.passes_all.all())),
+        comfort_window_s=f"{on_beams[0]:.3f}-{on_beams[1]:.3f}",
+    )
+    if want_plots:
+        y_star = float(summary["y_star_m"])
+        written += _coupled_plots(plain_text(sc.name), coupled, y_star, g, out, bands, comfort_c)
+    return summary, _point_table(coupled, comfort_c, g)
+
+
+def _periodic_outputs(
+    sc: Scenario, result: ScenarioResult, out: Path, want_plots: bool, written: list[Path],
+    datasets: dict[str, xr.Dataset],
+) -> None:  # fmt: skip
+    assert result.periodic is not None
+    computed = result.rms()
+    history = result.periodic.time_history()
+    datasets["rms_periodic"] = computed["rms_periodic"]
+    datasets["peak_periodic"] = history.peak
+    if "rms_combined" in computed:
+        datasets["rms_combined"] = computed["rms_combined"]
+    written += write_dataset(
+        _finite("period_history", history.history), out / "period_history",
+        list(sc.outputs.formats),
+    )  # fmt: skip
+    periodic = sc.periodic_profile()
+    if want_plots and periodic is not None:
+        from guideway.plots.periodic import plot_period
+
+        fig, _ = plot_period(history.history, periodic, title=f"{plain_text(sc.name)}: one period")
+        with atomic_output(out / "period.png") as tmp:
+            fig.savefig(tmp, dpi=130, format="png")
+        _release(fig)
+        written.append(out / "period.png")
+
+
+def _measured_outputs(
+    sc: Scenario, result: ScenarioResult, out: Path, written: list[Path],
+    datasets: dict[str, xr.Dataset],
+) -> str:  # fmt: skip
+    """The measured-profile run's files; the note saying how long it ran."""
+    run, profile = result.measured, result.measured_profile
+    assert run is not None
+    assert profile is not None
+    speed = sc.operation.speed_m_per_s
+    times = run.history["time"].values
+    datasets["rms_measured"] = result.rms()["rms_measured"]
+    datasets["peak_measured"] = run.peak
+    written += write_dataset(
+        _finite("history_measured", run.history), out / "history_measured",
+        list(sc.outputs.formats),
+    )  # fmt: skip
+    return (
+        f"measured profile: ran {run.duration_s:.6g} s ({speed * run.duration_s:.6g} m), "
+        f"from the rear suspension on the first sample ({profile.start_m:g} m) to the "
+        f"front one on the last ({profile.end_m:g} m); {times.size - 1} steps of "
+        f"{run.time_step_s:.4g} s, the last {times[-1] - times[-2]:.4g} s"
+    )
+
+
+def _run_magnets(sc: Scenario, out: Path, want_plots: bool) -> RunSummary:
+    """The ``[magnets]`` runs: ``magnet_summary.csv`` (per speed, car and suspension: gap
+    statistics against the nominal gap, current, voltage demand, drag, body acceleration,
+    touchdown), ``events.csv`` (always written; empty without touchdown) and
+    ``magnet_history`` (the operation speed's run)."""
+    res = run_magnets(sc)
+    written: list[Path] = []
+    _write_csv(res.summary, out / "magnet_summary.csv", written)
+    _write_csv(res.events, out / "events.csv", written)
+    run = res.runs[res.speed_m_per_s]
+    history = run.result.reset_coords(["suspension_car", "suspension_in_car"], drop=True)
+    written += write_dataset(
+        _finite("magnet_history", history), out / "magnet_history", list(sc.outputs.formats)
+    )
+    if want_plots:
+        from guideway.plots.magnets import plot_gaps
+
+        fig, _ = plot_gaps(run, title=f"{plain_text(sc.name)}: magnet gaps")
+        with atomic_output(out / "magnet_gaps.png") as tmp:
+            fig.savefig(tmp, dpi=130, format="png")
+        _release(fig)
+        written.append(out / "magnet_gaps.png")
+    notes = [
+        f"magnet run at {v:g} m/s ({sc.magnets.model if sc.magnets else ''}): "
+        f"{'stopped at a TOUCHDOWN' if r.touchdown else 'no touchdown'}, "
+        f"{r.result.attrs['end_time_s']:.4g} of {r.result.attrs['requested_duration_s']:.4g} s"
+        for v, r in res.runs.items()
+    ]
+    return RunSummary(
+        rms={}, comfort=None, written=written, notes=notes, magnets=res.summary, events=res.events
+    )
 
 
 def _static_max_deflection(vehicle: Train, guideway: Guideway, g: float) -> float:

@@ -462,6 +462,46 @@ class OutputsSection(_Strict):
     plots: bool = False
 
 
+class MagnetsSection(_Strict):
+    """``[magnets]``: the car's suspensions as EMS or EDS magnets, run nonlinearly in the
+    time domain (:mod:`guideway.io.magnet_scenario` builds and checks them; the keys of the
+    other type are refused)."""
+
+    type: Literal["ems", "eds"]
+    model: Literal["nonlinear", "linearised", "equivalent"] = "nonlinear"
+    duration_s: Annotated[float, _bounded(0.0, 3600.0, low_open=True, unit="s")] | None = None
+    output_step_s: Annotated[float, _bounded(1e-5, 0.1, unit="s")] = 1e-3
+    touchdown_clearance_m: Annotated[float, _bounded(0.0, 1.0, unit="m")] = 0.0
+    gap_thresholds_m: Annotated[
+        list[Annotated[float, _bounded(0.0, 1.0, low_open=True, unit="m")]],
+        Field(min_length=1, max_length=20), AfterValidator(_distinct),
+    ] = Field(default_factory=lambda: [0.001, 0.002, 0.005])  # fmt: skip
+    # EMS
+    force_constant_n_m2_per_a2: (
+        Annotated[float, _bounded(0.0, 1e6, low_open=True, unit="N m^2/A^2")] | None
+    ) = None
+    resistance_ohm: Annotated[float, _bounded(0.0, 1e6, low_open=True, unit="ohm")] | None = None
+    nominal_gap_m: Annotated[float, _bounded(0.0, 1.0, low_open=True, unit="m")] | None = None
+    voltage_limit_v: Annotated[float, _bounded(0.0, 1e6, low_open=True, unit="V")] | None = None
+    current_bandwidth_hz: Annotated[float, _bounded(1.0, 1e5, unit="Hz")] = 1000.0
+    leakage_inductance_h: Annotated[float, _bounded(0.0, 1e3, unit="H")] = 0.0
+    saturation_current_per_gap_a_per_m: (
+        Annotated[float, _bounded(0.0, 1e9, low_open=True, unit="A/m")] | None
+    ) = None
+    integral_gain_a_per_m_s: Annotated[float, _bounded(-1e9, 1e9, unit="A/(m s)")] = 0.0
+    # EDS
+    characteristic_speed_m_per_s: (
+        Annotated[float, _bounded(0.0, 1000.0, low_open=True, unit="m/s")] | None
+    ) = None
+    field_wavelength_m: Annotated[float, _bounded(0.0, 100.0, low_open=True, unit="m")] | None = (
+        None
+    )
+    speeds_m_per_s: Annotated[
+        list[Annotated[float, _bounded(0.001, 1000.0, unit="m/s")]],
+        Field(min_length=1, max_length=100), AfterValidator(_distinct),
+    ] | None = None  # fmt: skip
+
+
 class LimitsSection(_Strict):
     """Resource limits checked against an estimate before a run allocates anything
     (:func:`guideway.io.limits.estimate_run`). The defaults fit a 2-core / 24 GB machine
@@ -491,6 +531,7 @@ class Scenario(_Strict):
     guideway: GuidewaySection | None = None
     outputs: OutputsSection = Field(default_factory=OutputsSection)
     limits: LimitsSection = Field(default_factory=LimitsSection)
+    magnets: MagnetsSection | None = None
 
     def design(self) -> SuspensionDesign:
         s = self.suspension
@@ -871,6 +912,10 @@ def parse_scenario(data: dict[str, Any], *, base_dir: Path | None = None) -> Sce
         raise ScenarioError(
             "comfort", "[comfort]", "needs [roughness] (the comfort metrics are random-response)"
         )
+    if scenario.magnets is not None:
+        from guideway.io.magnet_scenario import check_magnet_scenario
+
+        check_magnet_scenario(scenario)
     if scenario.roughness is None and not scenario.profile and scenario.guideway is None:
         raise ScenarioError(
             "roughness",

@@ -83,6 +83,8 @@ MAGNET_MODELS = ("nonlinear", "linearised", "equivalent", "model_iv")
 EVENT_COLUMNS = ("time_s", "position_m", "car", "suspension", "event", "gap_m")
 
 FloatArray = npt.NDArray[np.float64]
+#: a touchdown is reported this long after the event's root [s]: past a profile jump
+_AFTER_S = 1e-9
 MagnetSuspension = EmsSuspension | EdsSuspension
 #: ``(z_u, v_u, e_0, e_1, z_g, v_g) -> (gap, force - weight, de_0/dt, de_1/dt, voltage,
 #: current)``: one suspension's magnet terms (``e_0``: current or lift deviation, ``e_1``:
@@ -346,6 +348,7 @@ class _TrainSystem:
     def _beam_layout(self) -> None:
         g = self.guideway
         self.nbm = 0
+        self._shape_cache: tuple[float, FloatArray, FloatArray] | None = None
         if g is None:
             return
         self.modes = g.beam.modes()
@@ -365,10 +368,15 @@ class _TrainSystem:
     def positions(self, t: float) -> FloatArray:
         return np.asarray(self.start_m + self.speed * t + self.x_rel, dtype=float)
 
-    def shapes(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``Phi`` and ``Phi'`` of every beam mode at ``x`` (nbm, n)."""
+    def shapes(self, t: float) -> tuple[FloatArray, FloatArray]:
+        """``Phi`` and ``Phi'`` of every beam mode under every suspension at ``t``
+        (nbm, n); the last time's are kept (the Jacobian evaluates one time many times)."""
+        if self._shape_cache is not None and self._shape_cache[0] == t:
+            return self._shape_cache[1], self._shape_cache[2]
+        x = self.positions(t)
         shape = np.concatenate([self.modes.shape(x - x0) for x0 in self.beam_starts], axis=0)
         slope = np.concatenate([self.modes.slope(x - x0) for x0 in self.beam_starts], axis=0)
+        self._shape_cache = (t, shape, slope)
         return shape, slope
 
     def guideway_inputs(
@@ -383,7 +391,7 @@ class _TrainSystem:
             vg = vg + v * _gradient(self.profile, x)
         if self.guideway is None:
             return zg, vg, None
-        shape, slope = self.shapes(x)
+        shape, slope = self.shapes(t)
         zg = zg + self.guideway.precamber(x) - shape.T @ eta
         vg = vg + v * self.guideway.precamber_gradient(x) - shape.T @ eta_d - v * slope.T @ eta
         return zg, vg, shape
@@ -501,13 +509,15 @@ def _events(system: _TrainSystem, sol: Any) -> tuple[pd.DataFrame, FloatArray, F
                 "time_s": float(t_hit),
                 "position_m": float(system.positions(float(t_hit))[k]),
                 "car": car.name, "suspension": f"s{j + 1}", "event": "touchdown",
-                "gap_m": float(system.gaps(float(t_hit), y_hit)[k]),
+                # at a jump of the profile (a step) the gap is the one just after it
+                "gap_m": float(min(system.gaps(float(t_hit), y_hit)[k],
+                                   system.gaps(float(t_hit) + _AFTER_S, y_hit)[k])),
             })  # fmt: skip
     events = pd.DataFrame(rows, columns=list(EVENT_COLUMNS))
     times, ys = sol.t, sol.y
-    if sol.status == 1:  # the last sample is the touchdown itself
+    if sol.status == 1:  # the last sample is the touchdown itself (just after a jump)
         k_hit = next(k for k, te in enumerate(sol.t_events) if len(te))
-        times = np.append(times, sol.t_events[k_hit][0])
+        times = np.append(times, sol.t_events[k_hit][0] + _AFTER_S)
         ys = np.column_stack([ys, sol.y_events[k_hit][0]])
     return events, times, ys
 

@@ -9,7 +9,12 @@ from guideway.errors import GuidewayValueError
 from guideway.models.magnets import EmsMagnet, EmsSuspension
 from guideway.models.parameter_sets import nmi92_flex_design
 from guideway.models.span_profiles import HarmonicProfile, StepProfile
-from guideway.solvers.magnet_time_domain import EVENT_COLUMNS, simulate_ems_car
+from guideway.solvers.magnet_time_domain import (
+    EVENT_COLUMNS,
+    MagnetCar,
+    simulate_ems_car,
+)
+from guideway.studies.magnets import amplitude_of_linear_error
 
 DESIGN = nmi92_flex_design("IV", 3.5)
 M_S = 53_840.0 * 0.75
@@ -55,19 +60,21 @@ def test_small_amplitude_steady_state_matches_the_linearisation_transfer() -> No
 
 
 def test_amplitude_where_the_linear_model_is_off_by_10_percent() -> None:
-    # the worked example: the study's Model IV car on an EMS magnet, 10 mm nominal gap
-    amplitudes = [1e-3, 2e-3, 4e-3, 8e-3]
-    diffs = []
-    for amp in amplitudes:
-        diffs.append(relative_difference(amp))
-        if diffs[-1] > 0.10:
-            break
-    assert diffs[-1] > 0.10, diffs
-    assert all(d < 0.10 for d in diffs[:-1])
-    assert diffs == sorted(diffs)  # the error grows with the amplitude
-    # found between 4 and 8 mm for this design (printed for the docs' worked example)
-    print(f"10 % exceeded at {amplitudes[len(diffs) - 1] * 1e3:g} mm; differences {diffs}")
-    assert amplitudes[len(diffs) - 1] == 8e-3
+    # the worked example: the study's Model IV car on an EMS magnet, 10 mm nominal gap;
+    # doubling from 1 mm, then geometric bisection to a bracket within 10 %
+    search = amplitude_of_linear_error(
+        [MagnetCar(suspensions=(ems(),))], threshold=0.10, rel_tol=0.10, duration_s=2.0
+    )
+    ev = search.evaluations
+    assert search.above_m / search.below_m <= 1.10
+    # the bracket is made of evaluations: at or under 10 % below, over it above
+    at = dict(zip(ev["amplitude_m"], ev["difference"], strict=True))
+    assert at[search.below_m] <= 0.10 < at[search.above_m]
+    growing = ev.sort_values("amplitude_m")["difference"].to_numpy()
+    assert np.all(np.diff(growing) > 0)  # the error grows with the amplitude
+    print(f"10 % exceeded between {search.below_m * 1e3:.3g} and {search.above_m * 1e3:.3g} mm")
+    # the voltage limit (400 V) is reached between 4 and 8 mm: the bracket lies there
+    assert 4e-3 < search.below_m < search.above_m < 8e-3
 
 
 def test_step_touches_down_and_the_run_stops_with_the_event() -> None:

@@ -70,8 +70,12 @@ def test_amplitude_where_the_linear_model_is_off_by_10_percent() -> None:
     # the bracket is made of evaluations: at or under 10 % below, over it above
     at = dict(zip(ev["amplitude_m"], ev["difference"], strict=True))
     assert at[search.below_m] <= 0.10 < at[search.above_m]
-    growing = ev.sort_values("amplitude_m")["difference"].to_numpy()
-    assert np.all(np.diff(growing) > 0)  # the error grows with the amplitude
+    # every amplitude tried below the bracket is within 10 %, every one above it is not
+    assert np.all(ev[ev["amplitude_m"] <= search.below_m]["difference"] <= 0.10)
+    assert np.all(ev[ev["amplitude_m"] >= search.above_m]["difference"] > 0.10)
+    # small amplitudes: the difference grows linearly (the quadratic force law's first
+    # correction), ~1.5 % per mm; it is not monotonic near the voltage limit
+    assert at[2e-3] / at[1e-3] == pytest.approx(2.0, rel=0.05)
     print(f"10 % exceeded between {search.below_m * 1e3:.3g} and {search.above_m * 1e3:.3g} mm")
     # the voltage limit (400 V) is reached between 4 and 8 mm: the bracket lies there
     assert 4e-3 < search.below_m < search.above_m < 8e-3

@@ -18,6 +18,7 @@ from guideway.metrics.ride import (
     third_octave_rms,
 )
 from guideway.models.beams import ContinuousBeam, Guideway, RayleighDamping, Span
+from guideway.models.design_batch import CarBatch
 from guideway.models.linear_system import StateSpace
 from guideway.models.measured import MeasuredProfile
 from guideway.models.parameter_sets import (
@@ -56,6 +57,7 @@ __all__ = [
     "PH_TABLE_1",
     "CamberProfile",
     "Car",
+    "CarBatch",
     "CompositeProfile",
     "ContinuousBeam",
     "CoupledResponse",

@@ -38,6 +38,7 @@ import numpy as np
 import numpy.typing as npt
 
 from guideway.errors import GuidewayValueError, check_finite
+from guideway.models.design_batch import CarBatch
 from guideway.models.suspension import Suspension
 from guideway.models.topologies import INERTIAL, MountNodes, Node, Stamp, Topology
 from guideway.models.vehicle import Car, Train, as_train
@@ -315,7 +316,7 @@ def _mount_rows(s: Stamp, layout: _Layout, c: int, car: Car) -> list[Row]:
 
 
 def assemble(
-    vehicles: Car | Train | Sequence[Car | Train],
+    vehicles: Car | Train | CarBatch | Sequence[Car | Train],
     *,
     points_m: Sequence[float] = (),
     model_i_pitch_quirk: bool = False,
@@ -329,7 +330,8 @@ def assemble(
     ----------
     vehicles
         A car, a train, or a sequence of them that share one structure (same cars,
-        suspension positions, model topology and pads; element values may differ).
+        suspension positions, model topology and pads; element values may differ), or a
+        :class:`~guideway.models.design_batch.CarBatch` (arrays: no per-design Python work).
     points_m
         Extra body points [m from each car's c.g.] at which to report acceleration, besides
         the c.g. (``center``) and the point above each suspension (``s1``..``sN``).
@@ -337,19 +339,30 @@ def assemble(
         Reproduce the published Model I point accelerations (see module docstring).
     """
     points = [check_finite(f"points_m[{i}]", x) for i, x in enumerate(points_m)]
-    template, train_cars = _batch(vehicles)
+    source = vehicles if isinstance(vehicles, CarBatch) else None
+    template, train_cars = _batch(vehicles.template if isinstance(vehicles, CarBatch) else vehicles)
     layout = _Layout.of(template)
     n_in = sum(car.n_suspensions for car in template.cars)
-    s = Stamp(len(train_cars), layout.n_dof, n_in)
+    s = Stamp(len(train_cars) if source is None else source.batch_size, layout.n_dof, n_in)
     s.translation[[i for i, lab in enumerate(layout.dof_labels) if not lab.endswith("pitch")]] = 1
     rows: list[Row] = []
     for c in range(template.n_cars):
         iz, ith = layout.bodies[c]
-        s.mass[:, iz, iz] = [tc[c].sprung_mass for tc in train_cars]
-        if ith is not None:
-            s.mass[:, ith, ith] = [tc[c].pitch_inertia for tc in train_cars]
+        if source is not None:  # a CarBatch: one car, its values already arrays
+            s.mass[:, iz, iz] = source.sprung_mass
+            if ith is not None:
+                s.mass[:, ith, ith] = source.pitch_inertia
+        else:
+            s.mass[:, iz, iz] = [tc[c].sprung_mass for tc in train_cars]
+            if ith is not None:
+                s.mass[:, ith, ith] = [tc[c].pitch_inertia for tc in train_cars]
         for k, topology in enumerate(layout.topologies[c]):
-            topology.stamp(s, layout.nodes[c][k], _elements(train_cars, c, k, topology))
+            elements = (
+                _elements(train_cars, c, k, topology)
+                if source is None
+                else source.mount_elements(k, topology.stamp_elements)
+            )
+            topology.stamp(s, layout.nodes[c][k], elements)
     for c, car in enumerate(template.cars):
         quirk = model_i_pitch_quirk and layout.bodies[c][1] is not None
         quirk = quirk and any(t.magnets_on_body for t in layout.topologies[c])

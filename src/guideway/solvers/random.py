@@ -36,6 +36,7 @@ import numpy.typing as npt
 import xarray as xr
 
 from guideway.errors import GuidewayValueError, SolverError, check_positive
+from guideway.models.design_batch import CarBatch
 from guideway.models.equations import LinearModel, assemble
 from guideway.models.linear_system import (
     check_stable,
@@ -53,8 +54,8 @@ from guideway.solvers.results import (
     callable_dataset,
     outputs_to_dataset,
 )
+from guideway.solvers.small_kernels import small_band_integrals
 from guideway.solvers.small_systems import SIZES as SMALL_SIZES
-from guideway.solvers.small_systems import poles_and_residues
 
 __all__ = ["RandomResponse", "RandomResponseSolver", "band_mean_square", "system_poles"]
 
@@ -82,6 +83,46 @@ def exact_applies(model: LinearModel, roughness: IrregularitySpectrum) -> bool:
     )
 
 
+def _distinct_rows(c_mat: FloatArray, d_vec: FloatArray) -> tuple[list[int], list[int]]:
+    """Output rows to compute (the first of each set of rows equal in every design, all-zero
+    rows skipped) and, per output, the row it copies (-1: identically zero)."""
+    first = np.concatenate([c_mat[0], d_vec[0][:, None]], axis=1)  # candidates from design 0
+
+    def same(o: int, r: int) -> bool:
+        return bool(
+            np.array_equal(first[o], first[r])
+            and np.array_equal(c_mat[:, o], c_mat[:, r])
+            and np.array_equal(d_vec[:, o], d_vec[:, r])
+        )
+
+    keep: list[int] = []
+    source: list[int] = []
+    for o in range(first.shape[0]):
+        if not np.any(first[o]) and not np.any(c_mat[:, o]) and not np.any(d_vec[:, o]):
+            source.append(-1)
+            continue
+        match = next((j for j, r in enumerate(keep) if same(o, r)), None)
+        if match is None:
+            source.append(len(keep))
+            keep.append(o)
+        else:
+            source.append(match)
+    return keep, source
+
+
+def _closed_form_integrals(
+    a_mat: FloatArray, b_vec: FloatArray, c_mat: FloatArray, d_vec: FloatArray, omega: FloatArray
+) -> tuple[FloatArray, npt.NDArray[np.complex128], npt.NDArray[np.bool_]]:
+    """Band integrals of the small (one-dimensional car) systems by the compiled kernel,
+    each distinct output row once."""
+    keep, source = _distinct_rows(c_mat, d_vec)
+    values, poles, closed = small_band_integrals(
+        a_mat, b_vec, c_mat[:, keep], d_vec[:, keep], omega[:, 0], omega[:, 1]
+    )
+    padded = np.concatenate([values, np.zeros((*values.shape[:2], 1))], axis=2)
+    return padded[:, :, source], poles, closed  # source -1: the zero column
+
+
 def _exact_mean_square(
     model: LinearModel,
     sel: npt.NDArray[np.intp],
@@ -90,28 +131,29 @@ def _exact_mean_square(
     bands: FloatArray,
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
     system = velocity_state_space(model, sel)
-    a_mat, b_vec, c_mat = system.a, system.b[..., 0], system.c
+    a_mat, b_vec, c_mat, d_vec = system.a, system.b[..., 0], system.c, system.d[..., 0]
     batch, n = a_mat.shape[:2]
-    poles = np.zeros((batch, n), dtype=complex)
-    residues = np.zeros((batch, c_mat.shape[1], n), dtype=complex)
-    closed = np.zeros(batch, dtype=bool)
+    omega = 2.0 * np.pi * bands
     if n in SMALL_SIZES:  # one-dimensional cars: closed-form roots, no eigen-solver
-        p_c, r_c, closed = poles_and_residues(a_mat, b_vec, c_mat)
-        poles[closed], residues[closed] = p_c[closed], r_c[closed]
+        integral, poles, closed = _closed_form_integrals(a_mat, b_vec, c_mat, d_vec, omega)
+    else:
+        poles = np.zeros((batch, n), dtype=complex)
+        integral = np.zeros((batch, bands.shape[0], c_mat.shape[1]))
+        closed = np.zeros(batch, dtype=bool)
     good = closed.copy()
     rest = np.flatnonzero(~closed)
     if rest.size:
         p_e, r_e, cond = system.select_designs(rest).modal_residues()
         good[rest] = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
         poles[rest] = p_e
-        residues[rest] = r_e[:, :, 0]
+        residues = r_e[:, :, 0]
     check_stable(poles)
-    omega = 2.0 * np.pi * bands
-    integral = rational_band_integral(
-        poles, residues, system.d[..., 0].astype(complex), omega[:, 0], omega[:, 1]
-    )
-    scale = 2.0 * np.pi * roughness.roughness_coefficient * abs(speed)
-    return scale * integral, good
+    if rest.size:
+        integral[rest] = rational_band_integral(
+            poles[rest], residues, d_vec[rest].astype(complex), omega[:, 0], omega[:, 1]
+        )
+    integral *= 2.0 * np.pi * roughness.roughness_coefficient * abs(speed)
+    return integral, good
 
 
 def _breakpoints(poles: npt.NDArray[np.complex128]) -> FloatArray:
@@ -175,6 +217,8 @@ def band_mean_square(
         else:
             exact = cast(RandomRoughness, roughness)  # exact_applies checked the type
             values, good = _exact_mean_square(model, remaining, exact, speed, bands)
+            if good.all():
+                return values, np.full(n_designs, "exact", dtype="<U8")
             result[good] = values[good]
             used[good] = "exact"
             remaining = remaining[~good]
@@ -302,36 +346,47 @@ class RandomResponseSolver:
             raise GuidewayValueError("band_hz", self.band_hz, "needs low < high")
         check_positive("rtol", self.rtol)
 
-    def solve(
+    def _mean_squares(
         self,
-        vehicle: Car | Train | Sequence[Car | Train],
-        *,
-        speed_m_per_s: float,
+        vehicle: Car | Train | CarBatch | Sequence[Car | Train],
+        speed: float,
         roughness: IrregularitySpectrum,
-    ) -> RandomResponse:
-        """RMS over ``band_hz`` of every output; a batch of same-structure vehicles at once.
-
-        ``roughness`` is a :class:`RandomRoughness` or any irregularity spectrum with
-        ``temporal_psd(f, v)`` (:mod:`guideway.models.spectra`); a band reaching outside
-        the spectrum's validity (wavelengths ``v/f``) warns.
-        """
+    ) -> tuple[LinearModel, FloatArray, npt.NDArray[np.str_]]:
+        """Check the inputs, assemble and integrate: the model, mean squares (B, p), methods."""
         _check_roughness(roughness)
-        v_abs = abs(check_speed(speed_m_per_s))
+        v_abs = abs(check_speed(speed))
         check_wavelength_band(roughness, (v_abs / self.band_hz[1], v_abs / self.band_hz[0]))
-        single = isinstance(vehicle, Car | Train)
         model = assemble(
             vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
         )
         ms, used = band_mean_square(
             model,
-            speed_m_per_s=speed_m_per_s,
+            speed_m_per_s=speed,
             roughness=roughness,
             bands_hz=[self.band_hz],
             method=self.method,
             rtol=self.rtol,
         )
+        return model, ms[:, 0, :], used
+
+    def solve(
+        self,
+        vehicle: Car | Train | CarBatch | Sequence[Car | Train],
+        *,
+        speed_m_per_s: float,
+        roughness: IrregularitySpectrum,
+    ) -> RandomResponse:
+        """RMS over ``band_hz`` of every output; a batch of same-structure vehicles at once
+        (a sequence, or a :class:`~guideway.models.design_batch.CarBatch`).
+
+        ``roughness`` is a :class:`RandomRoughness` or any irregularity spectrum with
+        ``temporal_psd(f, v)`` (:mod:`guideway.models.spectra`); a band reaching outside
+        the spectrum's validity (wavelengths ``v/f``) warns.
+        """
+        single = isinstance(vehicle, Car | Train)
+        model, ms, used = self._mean_squares(vehicle, speed_m_per_s, roughness)
         rms = outputs_to_dataset(
-            np.sqrt(np.maximum(ms[:, 0, :], 0.0)),
+            np.sqrt(np.maximum(ms, 0.0)),
             model,
             leading_dims=("design",),
             squeeze_design=single,
@@ -346,6 +401,40 @@ class RandomResponseSolver:
             method=tuple(str(u) for u in used),
             single=single,
             rtol=self.rtol,
+        )
+
+    def solve_batch(
+        self,
+        designs: CarBatch,
+        *,
+        speed_m_per_s: float,
+        roughness: IrregularitySpectrum,
+        chunk_size: int = 2_500,
+    ) -> xr.Dataset:
+        """RMS over ``band_hz`` of every output of a large batch, ``chunk_size`` designs at a
+        time (memory stays that of one chunk; 10^6 designs take a few seconds).
+
+        Returns the ``rms`` Dataset of :meth:`solve` (dim ``design``) with the integration
+        scheme of each design as the coordinate ``method``; the assembled models are not
+        kept (use :meth:`solve` on ``designs.car(i)`` for the PSD of one design).
+        """
+        if not isinstance(designs, CarBatch):
+            raise GuidewayValueError(
+                "designs", type(designs).__name__, "must be a guideway.CarBatch (use solve())"
+            )
+        parts, methods = [], []
+        model = None
+        for chunk in designs.chunks(chunk_size):
+            model, ms, used = self._mean_squares(chunk, speed_m_per_s, roughness)
+            parts.append(np.sqrt(np.maximum(ms, 0.0)))
+            methods.append(used)
+        assert model is not None
+        return outputs_to_dataset(
+            np.concatenate(parts),
+            model,
+            leading_dims=("design",),
+            leading_coords={"method": ("design", np.concatenate(methods))},
+            attrs=_rms_attrs(roughness, speed_m_per_s, self.band_hz),
         )
 
 

@@ -206,6 +206,95 @@ def _roots(coeffs: FloatArray, n: int, z: ComplexArray) -> bool:  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _adjugate_b(
+    a: FloatArray, b: FloatArray, coeffs: FloatArray, adj_b: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """Rows ``M_k B`` of ``adj(sI - A) B = sum_k s^(n-1-k) M_k B``: with Faddeev-LeVerrier's
+    ``M_0 = I``, ``M_k = A M_(k-1) + c_k I``, so ``M_k B = A (M_(k-1) B) + c_k B``
+    (matrix-vector products only)."""
+    n = b.shape[0]
+    for r in range(n):
+        adj_b[0, r] = b[r]
+    for k in range(1, n):
+        for r in range(n):
+            acc = coeffs[k] * b[r]
+            for t in range(n):
+                acc += a[r, t] * adj_b[k - 1, t]
+            adj_b[k, r] = acc
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _separated(z: ComplexArray) -> bool:  # pragma: no cover - compiled
+    """No two poles closer than ``_MIN_SEPARATION`` of the largest (simple-pole residues)."""
+    n = z.shape[0]
+    biggest = 1e-300
+    for k in range(n):
+        biggest = max(biggest, abs(z[k]))
+    for k in range(n):
+        for j in range(k + 1, n):
+            if abs(z[k] - z[j]) <= _MIN_SEPARATION * biggest:
+                return False
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _residues(
+    c: FloatArray, adj_b: FloatArray, coeffs: FloatArray, z: ComplexArray, res: ComplexArray
+) -> bool:  # pragma: no cover - compiled
+    """``R_ok = C_o adj(p_k I - A) B / chi'(p_k)`` into ``res``; False if not finite."""
+    n_out, n = c.shape[0], z.shape[0]
+    good = True
+    for j in range(n):
+        x = z[j]
+        if j > 0 and x.imag != 0.0 and x == z[j - 1].conjugate():
+            for o in range(n_out):  # real C, adj and chi: conjugate residues
+                res[o, j] = res[o, j - 1].conjugate()
+            continue
+        slope = 0j
+        for k in range(n):
+            slope = slope * x + (n - k) * coeffs[k]
+        inv_slope = _cdiv(1.0 + 0j, slope)
+        if not (np.isfinite(inv_slope.real) and np.isfinite(inv_slope.imag)):
+            good = False
+        for o in range(n_out):
+            value = 0j
+            for k in range(n):
+                numerator_k = 0.0  # coefficient of s^(n-1-k): C_o M_k B
+                for t in range(n):
+                    numerator_k += c[o, t] * adj_b[k, t]
+                value = value * x + numerator_k
+            res[o, j] = value * inv_slope
+    return good
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _band(
+    z: ComplexArray, res: ComplexArray, d: FloatArray, lo: float, hi: float, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """``int_lo^hi |D_o + sum_k R_ok / (jw - p_k)|^2 dw`` into ``out`` (p,)."""
+    n_out, n = res.shape
+    alpha = -1j * z
+    span = np.empty(n, dtype=np.complex128)
+    for k in range(n):
+        span[k] = _clog(hi - alpha[k]) - _clog(lo - alpha[k])
+    # cross_kl = (L_k - conj L_l) / (alpha_k - conj alpha_l) is Hermitian
+    cross = np.empty((n, n), dtype=np.complex128)
+    for k in range(n):
+        for j in range(k, n):
+            cross[k, j] = _cdiv(span[k] - span[j].conjugate(), alpha[k] - alpha[j].conjugate())
+    for o in range(n_out):
+        quad = 0.0
+        lin = 0j
+        for k in range(n):
+            rk = res[o, k]
+            lin += rk * (-1j * span[k])
+            quad += (rk * rk.conjugate()).real * cross[k, k].real
+            for j in range(k + 1, n):
+                quad += 2.0 * (rk * cross[k, j] * res[o, j].conjugate()).real
+        out[o] = d[o] * d[o] * (hi - lo) + 2.0 * (d[o] * lin).real + quad
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _kernel(
     a: FloatArray,
     b: FloatArray,
@@ -218,87 +307,20 @@ def _kernel(
     ok: npt.NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
     batch, n = a.shape[0], a.shape[1]
-    n_out, n_band = c.shape[1], w1.shape[0]
     coeffs = np.empty(n + 1)
-    adj_b = np.empty((n, n))  # row k: M_k b
-    num = np.empty((n_out, n))  # numerator coefficients of s^(n-1-k)
+    adj_b = np.empty((n, n))
     z = np.empty(n, dtype=np.complex128)
-    res = np.empty((n_out, n), dtype=np.complex128)
-    alpha = np.empty(n, dtype=np.complex128)
-    span = np.empty(n, dtype=np.complex128)
-    cross = np.empty((n, n), dtype=np.complex128)
+    res = np.empty((c.shape[1], n), dtype=np.complex128)
     for i in range(batch):
         _characteristic(a[i], coeffs)
-        # adj(sI - A) = sum_k s^(n-1-k) M_k with M_0 = I, M_k = A M_(k-1) + c_k I
-        # (Faddeev-LeVerrier), so M_k B = A (M_(k-1) B) + c_k B: matrix-vector products only
-        for r in range(n):
-            adj_b[0, r] = b[i, r]
-        for k in range(1, n):
-            for r in range(n):
-                acc = coeffs[k] * b[i, r]
-                for t in range(n):
-                    acc += a[i, r, t] * adj_b[k - 1, t]
-                adj_b[k, r] = acc
-        good = _roots(coeffs, n, z)
-        for k in range(n):
-            poles[i, k] = z[k]
-        biggest = 1e-300
-        for k in range(n):
-            biggest = max(biggest, abs(z[k]))
-        for k in range(n):
-            for j in range(k + 1, n):
-                if abs(z[k] - z[j]) <= _MIN_SEPARATION * biggest:
-                    good = False
-        if good:
-            for o in range(n_out):
-                for k in range(n):
-                    acc = 0.0
-                    for s in range(n):
-                        acc += c[i, o, s] * adj_b[k, s]
-                    num[o, k] = acc
-            for j in range(n):
-                x = z[j]
-                if j > 0 and x.imag != 0.0 and x == z[j - 1].conjugate():
-                    for o in range(n_out):  # real C, adj and chi: conjugate residues
-                        res[o, j] = res[o, j - 1].conjugate()
-                    continue
-                slope = 0j
-                for k in range(n):
-                    slope = slope * x + (n - k) * coeffs[k]
-                inv_slope = _cdiv(1.0 + 0j, slope)
-                if not (np.isfinite(inv_slope.real) and np.isfinite(inv_slope.imag)):
-                    good = False
-                for o in range(n_out):
-                    value = 0j
-                    for k in range(n):
-                        value = value * x + num[o, k]
-                    res[o, j] = value * inv_slope
+        _adjugate_b(a[i], b[i], coeffs, adj_b)
+        good = _roots(coeffs, n, z) and _separated(z)
+        poles[i] = z
+        good = good and _residues(c[i], adj_b, coeffs, z, res)
         ok[i] = good
-        if not good:
-            continue
-        for k in range(n):
-            alpha[k] = -1j * z[k]
-        for band in range(n_band):
-            lo, hi = w1[band], w2[band]
-            for k in range(n):
-                span[k] = _clog(hi - alpha[k]) - _clog(lo - alpha[k])
-            # cross_kl = (L_k - conj L_l) / (alpha_k - conj alpha_l) is Hermitian
-            for k in range(n):
-                for j in range(k, n):
-                    cross[k, j] = _cdiv(
-                        span[k] - span[j].conjugate(), alpha[k] - alpha[j].conjugate()
-                    )
-            for o in range(n_out):
-                quad = 0.0
-                lin = 0j
-                for k in range(n):
-                    rk = res[o, k]
-                    lin += rk * (-1j * span[k])
-                    quad += (rk * rk.conjugate()).real * cross[k, k].real
-                    for j in range(k + 1, n):
-                        quad += 2.0 * (rk * cross[k, j] * res[o, j].conjugate()).real
-                do = d[i, o]
-                out[i, band, o] = do * do * (hi - lo) + 2.0 * (do * lin).real + quad
+        if good:
+            for band in range(w1.shape[0]):
+                _band(z, res, d[i], w1[band], w2[band], out[i, band])
 
 
 def small_band_integrals(

@@ -1,12 +1,19 @@
-"""Benchmark: sweep throughput with 1 and 2 local workers.
+"""Benchmark: sweep throughput, per case and batched, with 1 and 2 local workers.
 
-* a 2,000-case frequency-domain sweep (random roughness, two-suspension Model IV car:
-  damping x speed),
+* a 2,000-case frequency-domain sweep (random roughness, two-suspension Model IV car with
+  3.75 m pads: damping x speed) -- the issue's case;
+* the same 2,000 cases on the one-dimensional (heave) Model IV car, where the batched
+  solver is the exact closed-form one;
 * a 200-case coupled time-domain sweep (the car on four flexible spans: damping x speed),
+  which does not batch (each case is one coupled run).
 
-each run once with one worker (in-process) and once with a pool of two processes, into
-fresh stores. Prints cases per second and the 2-worker speed-up. BLAS threads are pinned to
-one per process so that the comparison measures process parallelism.
+Each frequency-domain sweep runs case by case in one process (the slow path: one
+``evaluate_case`` per case, one transaction per case) and batched
+(``guideway.io.sweep_cases.BATCHING``: cases that differ only in ``[suspension]`` are one
+batched solve, committed in one transaction) on a pool of two processes, into fresh stores;
+the two stores' metrics must agree to 1e-12 relative (checked here). Prints cases per second.
+BLAS threads are pinned to one per process. The goal (>= 5,000 cases/s batched on 2
+workers) is printed as met or NOT met for the issue's case.
 
 Run: ``python benchmarks/bench_sweeps.py [--small]``
 """
@@ -23,8 +30,11 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from guideway.io.sweep_cases import evaluate_case
-from guideway.studies.sweeps import Axis, ResultStore, SweepSpec, run_sweep
+import numpy as np
+import pandas as pd
+
+from guideway.io.sweep_cases import BATCHING, evaluate_case
+from guideway.studies.sweeps import Axis, Batching, ResultStore, SweepSpec, run_sweep
 
 BASE = """
 name = "bench"
@@ -44,17 +54,55 @@ pad_length_m = 3.75
 [operation]
 speed_m_per_s = 125.0
 """
+HEAVE = """
+name = "bench-heave"
+[suspension]
+model = "IV"
+f_s_hz = 1.0
+zeta_s = 0.25
+f_u_hz = 5.0
+zeta_u = 0.25
+zeta_a = 0.25
+mass_ratio = 0.25
+[vehicle]
+sprung_mass_kg = 40380.0
+suspension_positions_m = [0.0]
+[operation]
+speed_m_per_s = 125.0
+[roughness]
+coefficient_m = 6.1e-8
+"""
 
 
-def timed(spec: SweepSpec, base: dict, executor: str, workers: int) -> float:
+def timed(
+    spec: SweepSpec, base: dict, executor: str, workers: int, batching: Batching | None
+) -> tuple[float, pd.DataFrame]:
     with tempfile.TemporaryDirectory() as tmp, ResultStore(Path(tmp) / "s.sqlite") as store:
         start = time.perf_counter()
         summary = run_sweep(
-            spec.cases(base), evaluate_case, store, executor=executor, workers=workers
-        )
+            spec.cases(base), evaluate_case, store, executor=executor, workers=workers,
+            batching=batching,
+        )  # fmt: skip
         elapsed = time.perf_counter() - start
         assert summary.done == spec.n_cases, summary
-    return elapsed
+        frame = store.frame()
+    return elapsed, frame
+
+
+def same_metrics(a: pd.DataFrame, b: pd.DataFrame) -> float:
+    """Largest relative difference of the metric columns (the frames in case order)."""
+    cols = [c for c in a.columns if "." in c and c.split(".")[0] in ("random", "coupled")]
+    assert list(a["key"]) == list(b["key"])
+    assert cols
+    x, y = a[cols].to_numpy(float), b[cols].to_numpy(float)
+    return float(np.max(np.abs(y - x) / np.maximum(np.abs(x), 1e-300)))
+
+
+def spec_of(n: int) -> SweepSpec:
+    return SweepSpec(axes=(
+        Axis("suspension.zeta_s", tuple(0.1 + 0.8 * i / (n // 10 - 1) for i in range(n // 10))),
+        Axis("operation.speed_m_per_s", tuple(60.0 + 10.0 * i for i in range(10))),
+    ))  # fmt: skip
 
 
 def main() -> None:
@@ -63,21 +111,35 @@ def main() -> None:
     args = parser.parse_args()
     n_freq, n_time = (200, 20) if args.small else (2000, 200)
     freq_base = tomllib.loads(BASE + "[roughness]\ncoefficient_m = 6.1e-8\n")
+    heave_base = tomllib.loads(HEAVE)
     time_base = tomllib.loads(
         BASE + "[guideway]\ny_star_m = 0.01\nf_star_hz = 6.7\nn_beams = 4\nn_modes = 4\n"
     )
-    for label, base, n in (
-        ("frequency-domain", freq_base, n_freq),
-        ("coupled time-domain", time_base, n_time),
-    ):
-        spec = SweepSpec(axes=(
-            Axis("suspension.zeta_s", tuple(0.1 + 0.8 * i / (n // 10 - 1) for i in range(n // 10))),
-            Axis("operation.speed_m_per_s", tuple(60.0 + 10.0 * i for i in range(10))),
-        ))  # fmt: skip
-        one = timed(spec, base, "serial", 1)
-        two = timed(spec, base, "processes", 2)
-        rates = f"1 worker {spec.n_cases / one:8.1f} cases/s, 2 workers {spec.n_cases / two:8.1f}"
-        print(f"{label:20s} {spec.n_cases:5d} cases: {rates} cases/s, speed-up {one / two:4.2f}x")
+    goal_rate = None
+    for label, base in (("pitch car, pads", freq_base), ("heave car", heave_base)):
+        spec = spec_of(n_freq)
+        slow, ref = timed(spec, base, "serial", 1, None)
+        fast, got = timed(spec, base, "processes", 2, BATCHING)
+        diff = same_metrics(ref, got)
+        n = spec.n_cases
+        goal_rate = n / fast if goal_rate is None else goal_rate
+        print(
+            f"frequency-domain, {label:15s} {n:5d} cases: per case 1 worker {n / slow:8.1f} "
+            f"cases/s; batched 2 workers {n / fast:8.1f} cases/s ({slow / fast:5.1f}x); "
+            f"metrics differ by {diff:.1e}"
+        )
+        if diff > 1e-12:
+            raise SystemExit(f"results changed by batching ({label}): {diff:.2e} > 1e-12")
+    spec = spec_of(n_time)
+    one, ref = timed(spec, time_base, "serial", 1, BATCHING)
+    two, got = timed(spec, time_base, "processes", 2, BATCHING)
+    rates = f"1 worker {spec.n_cases / one:8.1f} cases/s, 2 workers {spec.n_cases / two:8.1f}"
+    print(
+        f"coupled time-domain        {spec.n_cases:5d} cases: {rates} cases/s, speed-up "
+        f"{one / two:4.2f}x (not batched); metrics differ by {same_metrics(ref, got):.1e}"
+    )
+    met = "met" if goal_rate is not None and goal_rate >= 5000 else "NOT met"
+    print(f"goal >= 5000 cases/s on 2 workers (issue's case, pitch car with pads): {met}")
 
 
 if __name__ == "__main__":

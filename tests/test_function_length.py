@@ -22,7 +22,6 @@ SOLVERS_LIMIT_LINES = 60
 
 #: qualified name (module.Class.function) -> who is splitting it
 BEING_SPLIT: dict[str, str] = {
-    "guideway.studies.sweeps.run_sweep": "perf",
 }
 
 

@@ -553,7 +553,7 @@ def sweep(
     """
     from tqdm import tqdm
 
-    from guideway.io.sweep_cases import evaluate_case, load_sweep
+    from guideway.io.sweep_cases import BATCHING, evaluate_case, load_sweep
     from guideway.studies.sweeps import (
         ResultStore,
         check_scheduler_address,
@@ -590,7 +590,7 @@ def sweep(
         try:
             summary = run_sweep(
                 cases, evaluate_case, store, executor=executor, workers=workers,
-                scheduler=scheduler, progress=progress,
+                scheduler=scheduler, progress=progress, batching=BATCHING,
             )  # fmt: skip
         except KeyboardInterrupt:
             bar.close()

@@ -23,19 +23,24 @@ max over every point of the train, ``[outputs] points_m`` included),
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import xarray as xr
 from pydantic import ValidationError
 
 from guideway.errors import GuidewayValueError, ResourceLimitError, ScenarioError, closest_match
 from guideway.files import read_text
 from guideway.io.pipeline import solve_scenario
 from guideway.io.scenario import PROFILE_SECTIONS, Scenario, _translate, parse_scenario
-from guideway.studies.sweeps import Axis, Linspace, SweepSpec, set_path
+from guideway.solvers.random import RandomResponseSolver
+from guideway.solvers.results import select_location
+from guideway.studies.sweeps import Axis, Batching, Linspace, SweepSpec, set_path
 
-__all__ = ["evaluate_case", "load_sweep", "valid_paths"]
+__all__ = ["BATCHING", "batch_key", "evaluate_case", "evaluate_cases", "load_sweep", "valid_paths"]
 
 
 def valid_paths() -> list[str]:
@@ -174,3 +179,65 @@ def evaluate_case(resolved: dict[str, Any]) -> dict[str, float]:
     (:meth:`guideway.io.pipeline.ScenarioResult.metrics`, the same solve as
     ``guideway run``), without storing the coupled run's history."""
     return solve_scenario(parse_scenario(resolved), store_history=False).metrics()
+
+
+def batch_key(resolved: dict[str, Any]) -> str | None:
+    """Cases of a random-response scenario (``[roughness]``, no ``[[profile]]``, no
+    ``[guideway]``) that differ only in ``[suspension]`` values (not its model) share a key:
+    they are one batched solve. None for any other case."""
+    suspension = resolved.get("suspension")
+    if (
+        not isinstance(suspension, dict)
+        or not isinstance(resolved.get("roughness"), dict)
+        or resolved.get("profile")
+        or "guideway" in resolved
+    ):
+        return None
+    rest = {k: v for k, v in resolved.items() if k != "suspension"}
+    return json.dumps([rest, suspension.get("model")], sort_keys=True, default=str)
+
+
+def evaluate_cases(resolved: list[dict[str, Any]]) -> list[dict[str, float]]:
+    """The metrics of :func:`evaluate_case` for cases sharing a :func:`batch_key`, from one
+    batched random-response solve: the first case is validated in full, the others'
+    ``[suspension]`` tables (all that differs) and cars as in :func:`parse_scenario`.
+    Raises if any case is invalid (the sweep then evaluates the cases one by one, so that
+    each failure has its own message)."""
+    keys = {batch_key(r) for r in resolved}
+    if len(keys) != 1 or None in keys:
+        raise GuidewayValueError("cases", len(resolved), "must share one batch key")
+    first = parse_scenario(resolved[0])
+    section = type(first.suspension)
+    scenarios = [first] + [
+        first.model_copy(update={"suspension": section.model_validate(r["suspension"])})
+        for r in resolved[1:]
+    ]
+    vehicles = [sc.vehicle_model() for sc in scenarios]
+    roughness = first.roughness_model()
+    solver = RandomResponseSolver(band_hz=first.outputs.band_hz, points_m=first.output_points_m())
+    rms = solver.solve(
+        vehicles, speed_m_per_s=first.operation.speed_m_per_s, roughness=roughness
+    ).rms
+    return _batch_rms_metrics("random", rms, first.outputs.standard_gravity, len(resolved))
+
+
+def _batch_rms_metrics(prefix: str, rms: xr.Dataset, g: float, n: int) -> list[dict[str, float]]:
+    """:func:`guideway.io.pipeline._rms_metrics` of every design of ``rms`` (dim ``design``),
+    the same keys in the same order."""
+
+    def largest(da: xr.DataArray) -> np.ndarray:
+        return np.asarray(da.max(dim=[d for d in da.dims if d != "design"]).values)
+
+    columns = {
+        f"{prefix}.acc_rms_g.max": largest(rms["acceleration"]) / g,
+        f"{prefix}.gap_rms_m.max": largest(rms["gap"]),
+    }
+    for loc in ("center", "front", "rear"):
+        columns[f"{prefix}.acc_rms_g.{loc}"] = (
+            np.asarray(select_location(rms, "acceleration", loc).values) / g
+        )
+    return [{k: float(v[i]) for k, v in columns.items()} for i in range(n)]
+
+
+#: the batching of ``guideway sweep`` (:class:`guideway.studies.sweeps.Batching`)
+BATCHING = Batching(key=batch_key, evaluate_many=evaluate_cases)

@@ -43,6 +43,7 @@ __all__ = [
     "DEFAULT_MAX_CASES",
     "STORE_APPLICATION_ID",
     "Axis",
+    "Batching",
     "Case",
     "CaseSequence",
     "Linspace",
@@ -630,22 +631,31 @@ class ResultStore:
 
     def record(self, case: Case, *, metrics: dict[str, float] | None, error: str | None) -> None:
         """Commit one case (replacing an earlier failure of the same key)."""
-        status = "done" if error is None else "failed"
+        self.record_many([case], [(metrics, error)])
+
+    def record_many(
+        self, cases: Sequence[Case], outcomes: Sequence[tuple[dict[str, float] | None, str | None]]
+    ) -> None:
+        """Commit several cases in one transaction (all or none), each ``(metrics, error)``."""
         now = dt.datetime.now(dt.UTC).isoformat()
+        rows = [
+            (
+                case.key,
+                case.index,
+                json.dumps(case.overrides, default=str),
+                "done" if error is None else "failed",
+                None if metrics is None else json.dumps(metrics),
+                error,
+                now,
+            )
+            for case, (metrics, error) in zip(cases, outcomes, strict=True)
+        ]
         with self._write_errors(), self._db:
-            self._db.execute(
+            self._db.executemany(
                 "INSERT OR REPLACE INTO cases"
                 "(key, case_index, overrides, status, metrics, error, finished_at)"
                 " VALUES (?, ?, ?, ?, ?, ?, ?)",
-                (
-                    case.key,
-                    case.index,
-                    json.dumps(case.overrides, default=str),
-                    status,
-                    None if metrics is None else json.dumps(metrics),
-                    error,
-                    now,
-                ),
+                rows,
             )
 
     def frame(self) -> pd.DataFrame:
@@ -729,6 +739,84 @@ class SweepSummary:
     failed: int
 
 
+#: evaluates several cases at once: resolved parameters -> one outcome per case, in order
+EvaluateMany = Callable[[list[dict[str, Any]]], list[dict[str, float]]]
+#: cases with the same (non-None) key may be evaluated together by an ``EvaluateMany``
+BatchKey = Callable[[dict[str, Any]], Any]
+Outcome = tuple[dict[str, float] | None, str | None]
+
+
+@dataclasses.dataclass(frozen=True)
+class Batching:
+    """How a sweep evaluates cases together: cases with one ``key`` (None: alone) among the
+    next ``lookahead`` pending ones go to ``evaluate_many`` in groups of up to ``size``;
+    each group's results are committed in one transaction."""
+
+    key: BatchKey
+    evaluate_many: EvaluateMany
+    size: int = 256
+    lookahead: int = 4096
+
+
+def _groups(pending: Iterator[Case], batching: Batching | None) -> Iterator[list[Case]]:
+    """The pending cases as tasks: single cases, or groups that share a batch key."""
+    if batching is None:
+        for case in pending:
+            yield [case]
+        return
+    buckets: dict[Any, list[Case]] = {}
+    held = 0
+    for case in pending:
+        key = batching.key(case.resolved)
+        if key is None:
+            yield [case]
+            continue
+        bucket = buckets.setdefault(key, [])
+        bucket.append(case)
+        held += 1
+        if len(bucket) >= batching.size:
+            held -= len(bucket)
+            yield buckets.pop(key)
+        elif held >= batching.lookahead:
+            largest = max(buckets, key=lambda k: len(buckets[k]))
+            held -= len(buckets[largest])
+            yield buckets.pop(largest)
+    yield from buckets.values()
+
+
+def _evaluate_task(
+    evaluate: Evaluate, evaluate_many: EvaluateMany | None, resolved: list[dict[str, Any]]
+) -> list[Outcome]:
+    """Outcomes of one task; a failing batch falls back to its cases one by one (so that
+    each failure is the case's own)."""
+    if evaluate_many is not None and len(resolved) > 1:
+        try:
+            many = evaluate_many(resolved)
+            return [({k: float(v) for k, v in m.items()}, None) for m in many]
+        except Exception:  # a bad case in the batch: each case alone gives its own message
+            pass
+    return [_safe(evaluate, r) for r in resolved]
+
+
+class _Committer:
+    """Commits finished tasks (one transaction each) and counts them."""
+
+    def __init__(self, store: ResultStore, todo: int | None, progress: Any) -> None:
+        self.store, self.todo, self.progress = store, todo, progress
+        self.done = self.failed = 0
+
+    def __call__(self, cases: list[Case], outcomes: list[Outcome]) -> None:
+        self.store.record_many(cases, outcomes)
+        for _, error in outcomes:
+            if error is None:
+                self.done += 1
+            else:
+                self.failed += 1
+            if self.progress:
+                done = self.done + self.failed
+                self.progress(done, max(self.todo or 0, done))
+
+
 def run_sweep(
     cases: Iterable[Case],
     evaluate: Evaluate,
@@ -739,11 +827,14 @@ def run_sweep(
     scheduler: str | None = None,
     scheduler_timeout_s: float = 10.0,
     progress: Callable[[int, int], None] | None = None,
+    batching: Batching | None = None,
 ) -> SweepSummary:
-    """Run every case not yet finished in ``store``; commit each as it completes.
+    """Run every case not yet finished in ``store``; commit each task as it completes.
 
     ``cases`` is consumed lazily (a :class:`CaseSequence` of 10^9 cases is never held in
-    memory) and at most a few cases per worker are in flight at once.
+    memory) and at most a few tasks per worker are in flight at once. A task is one case,
+    or with ``batching`` a group of cases evaluated together (see :class:`Batching`) and
+    committed in one transaction: a killed run loses at most the tasks in flight.
     ``executor="auto"``: Dask if ``scheduler`` is given, else in-process for up to 16
     cases and a local process pool of ``workers`` beyond. ``progress(finished, total)`` is
     called after each computed case (``total`` counts the cases not finished before).
@@ -765,90 +856,100 @@ def run_sweep(
     if executor == "auto":
         small = total is not None and total <= 16
         executor = "dask" if scheduler else ("serial" if small or workers <= 1 else "processes")
-    done = failed = 0
-    todo = None if total is None else total - len(finished)
-
-    def commit(case: Case, outcome: tuple[dict[str, float] | None, str | None]) -> None:
-        nonlocal done, failed
-        metrics, error = outcome
-        store.record(case, metrics=metrics, error=error)
-        if error is None:
-            done += 1
-        else:
-            failed += 1
-        if progress:
-            progress(done + failed, max(todo or 0, done + failed))
-
-    window = max(1, 4 * workers)  # cases in flight at once
+    commit = _Committer(store, None if total is None else total - len(finished), progress)
+    tasks = _groups(pending_cases(), batching)
+    many = None if batching is None else batching.evaluate_many
     if executor == "serial":
-        for case in pending_cases():
-            commit(case, _safe(evaluate, case.resolved))
+        for task in tasks:
+            commit(task, _evaluate_task(evaluate, many, [c.resolved for c in task]))
     elif executor == "processes":
-        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
-        with ProcessPoolExecutor(max_workers=workers, initializer=_worker_ignores_sigint) as pool:
-            in_flight: dict[Any, Case] = {}
-            source = pending_cases()
-            exhausted = False
-            try:
-                while in_flight or not exhausted:
-                    while not exhausted and len(in_flight) < window:
-                        nxt = next(source, None)
-                        if nxt is None:
-                            exhausted = True
-                        else:
-                            in_flight[pool.submit(_safe, evaluate, nxt.resolved)] = nxt
-                    if not in_flight:
-                        break
-                    ready, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                    for fut in ready:
-                        commit(in_flight.pop(fut), fut.result())
-            except BaseException:
-                # interrupted (Ctrl-C, SIGTERM) or failed: drop the queued cases so that
-                # leaving the pool waits for the cases in flight only, not the whole sweep
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+        _run_processes(tasks, evaluate, many, commit, workers)
     elif executor == "dask":
-        if not scheduler:
-            raise GuidewayValueError(
-                "scheduler", scheduler, "the dask executor needs a scheduler address"
-            )
-        check_scheduler_address(scheduler)
-        client_cls, dask_completed = require_distributed()
-        try:
-            client: Any = client_cls(scheduler, timeout=f"{scheduler_timeout_s}s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise GuidewayValueError(
-                "scheduler",
-                scheduler,
-                f"no Dask scheduler answered within {scheduler_timeout_s:g} s "
-                f"({type(exc).__name__})",
-            ) from None
-        try:
-            by_key: dict[str, Case] = {}
-            source = pending_cases()
-
-            def submit_next() -> Any:
-                item = next(source, None)
-                if item is None:
-                    return None
-                fut = client.submit(_safe, evaluate, item.resolved, pure=False,
-                                    key=f"case-{item.key}")  # fmt: skip
-                by_key[fut.key] = item
-                return fut
-
-            first = [f for f in (submit_next() for _ in range(window)) if f is not None]
-            stream = dask_completed(first)
-            for fut in stream:
-                commit(by_key.pop(fut.key), fut.result())
-                nxt = submit_next()
-                if nxt is not None:
-                    stream.add(nxt)
-        finally:
-            client.close()
+        _run_dask(tasks, evaluate, many, commit, workers, scheduler, scheduler_timeout_s)
     else:
         raise GuidewayValueError("executor", executor, "must be auto, serial, processes or dask")
-    return SweepSummary(total=counts["seen"], skipped=counts["skipped"], done=done, failed=failed)
+    return SweepSummary(
+        total=counts["seen"], skipped=counts["skipped"], done=commit.done, failed=commit.failed
+    )
+
+
+def _run_processes(
+    tasks: Iterator[list[Case]],
+    evaluate: Evaluate,
+    many: EvaluateMany | None,
+    commit: _Committer,
+    workers: int,
+) -> None:
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    window = max(1, 4 * workers)  # tasks in flight at once
+    with ProcessPoolExecutor(max_workers=workers, initializer=_worker_ignores_sigint) as pool:
+        in_flight: dict[Any, list[Case]] = {}
+        exhausted = False
+        try:
+            while in_flight or not exhausted:
+                while not exhausted and len(in_flight) < window:
+                    task = next(tasks, None)
+                    if task is None:
+                        exhausted = True
+                    else:
+                        resolved = [c.resolved for c in task]
+                        in_flight[pool.submit(_evaluate_task, evaluate, many, resolved)] = task
+                if not in_flight:
+                    break
+                ready, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for fut in ready:
+                    commit(in_flight.pop(fut), fut.result())
+        except BaseException:
+            # interrupted (Ctrl-C, SIGTERM) or failed: drop the queued tasks so that
+            # leaving the pool waits for the tasks in flight only, not the whole sweep
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _run_dask(
+    tasks: Iterator[list[Case]],
+    evaluate: Evaluate,
+    many: EvaluateMany | None,
+    commit: _Committer,
+    workers: int,
+    scheduler: str | None,
+    timeout_s: float,
+) -> None:
+    if not scheduler:
+        raise GuidewayValueError(
+            "scheduler", scheduler, "the dask executor needs a scheduler address"
+        )
+    check_scheduler_address(scheduler)
+    client_cls, dask_completed = require_distributed()
+    try:
+        client: Any = client_cls(scheduler, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise GuidewayValueError(
+            "scheduler", scheduler,
+            f"no Dask scheduler answered within {timeout_s:g} s ({type(exc).__name__})",
+        ) from None  # fmt: skip
+    try:
+        by_key: dict[str, list[Case]] = {}
+
+        def submit_next() -> Any:
+            task = next(tasks, None)
+            if task is None:
+                return None
+            fut = client.submit(_evaluate_task, evaluate, many, [c.resolved for c in task],
+                                pure=False, key=f"case-{task[0].key}")  # fmt: skip
+            by_key[fut.key] = task
+            return fut
+
+        first = [f for f in (submit_next() for _ in range(max(1, 4 * workers))) if f is not None]
+        stream = dask_completed(first)
+        for fut in stream:
+            commit(by_key.pop(fut.key), fut.result())
+            nxt = submit_next()
+            if nxt is not None:
+                stream.add(nxt)
+    finally:
+        client.close()
 
 
 def check_scheduler_address(address: str) -> str:

@@ -9,8 +9,8 @@ import pytest
 import guideway as gw
 from guideway.errors import GuidewayValueError
 from guideway.models.equations import assemble
+from guideway.models.linear_system import velocity_state_space
 from guideway.solvers.quadrature import rational_band_integral
-from guideway.solvers.random import _velocity_state_space
 from guideway.solvers.small_kernels import small_band_integrals
 
 BAND = (np.array([2 * np.pi * 0.1, 2 * np.pi * 1.0]), np.array([2 * np.pi * 80.0, 2 * np.pi * 4.0]))
@@ -50,7 +50,8 @@ def test_kernel_equals_the_eigen_path_over_a_wide_survey():
     rng = np.random.default_rng(11)
     for cars in _survey(2000, rng):
         model = assemble(cars)
-        a, b, c, d = _velocity_state_space(model, np.arange(len(cars)))
+        system = velocity_state_space(model)
+        a, b, c, d = system.a, system.b[..., 0], system.c, system.d[..., 0]
         got, poles, ok = small_band_integrals(a, b, c, d, *BAND)
         assert ok.mean() > 0.99
         want, ref_poles = _eig_integrals(a[ok], b[ok], c[ok], d[ok])

@@ -205,12 +205,15 @@ class CarBatch:
             raise GuidewayValueError("chunk_size", size, "must be an integer >= 1")
         for start in range(0, self.batch_size, size):
             sl = slice(start, start + size)
-            yield CarBatch(
-                template=self.template,
-                sprung_mass=self.sprung_mass[sl],
-                elements={k: a[sl] for k, a in self.elements.items()},
-                pitch_inertia=None if self.pitch_inertia is None else self.pitch_inertia[sl],
-            )
+            chunk = object.__new__(CarBatch)  # slices of checked arrays: no second check
+            for name, value in (
+                ("template", self.template),
+                ("sprung_mass", self.sprung_mass[sl]),
+                ("elements", {k: a[sl] for k, a in self.elements.items()}),
+                ("pitch_inertia", None if self.pitch_inertia is None else self.pitch_inertia[sl]),
+            ):
+                object.__setattr__(chunk, name, value)
+            yield chunk
 
     def car(self, i: int) -> Car:
         """Design ``i`` as a :class:`~guideway.models.vehicle.Car` (validated as usual)."""

@@ -399,26 +399,32 @@ def velocity_state_space(model: LinearModel, designs: npt.ArrayLike | None = Non
 
     for the designs ``designs`` (default all). Exact only where every suspension sees the
     same input (see :func:`guideway.solvers.random.exact_applies`)."""
-    sel = np.arange(model.batch_size) if designs is None else np.asarray(designs, dtype=np.intp)
+    sel: npt.NDArray[np.intp] | slice = slice(None)  # every design: views, not copies
+    if designs is not None:
+        picked = np.asarray(designs, dtype=np.intp)
+        if not np.array_equal(picked, np.arange(model.batch_size)):
+            sel = picked
     m, c, k = model.mass[sel], model.damping[sel], model.stiffness[sel]
     n = m.shape[1]
     t = model.translation
     cg = model.input_damping[sel].sum(axis=2)  # (B, n)
     diag = np.diagonal(m, axis1=1, axis2=2)
-    if np.array_equal(m, diag[:, :, None] * np.eye(n)):  # lumped masses: M^-1 is a division
+    if not np.any(m[:, ~np.eye(n, dtype=bool)]):  # lumped masses: M^-1 is a division
         minv_k, minv_c, minv_cg = k / diag[:, :, None], c / diag[:, :, None], cg / diag
     else:
         minv_k = np.asarray(np.linalg.solve(m, k), dtype=float)
         minv_c = np.asarray(np.linalg.solve(m, c), dtype=float)
         minv_cg = np.asarray(np.linalg.solve(m, cg[..., None])[..., 0], dtype=float)
-    b = len(sel)
+    b = m.shape[0]
     a_mat = np.zeros((b, 2 * n, 2 * n))
     a_mat[:, :n, n:] = np.eye(n)
     a_mat[:, n:, :n] = -minv_k
     a_mat[:, n:, n:] = -minv_c
     b_vec = np.concatenate([np.broadcast_to(-t, (b, n)), minv_cg], axis=1)
     ya = model.y_a[sel]
-    c_mat = np.concatenate([model.y_q[sel] - ya @ minv_k, model.y_v[sel] - ya @ minv_c], axis=2)
+    c_mat = np.empty((b, ya.shape[1], 2 * n))
+    np.subtract(model.y_q[sel], ya @ minv_k, out=c_mat[:, :, :n])
+    np.subtract(model.y_v[sel], ya @ minv_c, out=c_mat[:, :, n:])
     d_vec = np.einsum("bpn,bn->bp", ya, minv_cg) + model.w_v.sum(axis=1)[None]
     labels = model.dof_labels
     return StateSpace.from_arrays(

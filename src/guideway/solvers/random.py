@@ -83,44 +83,32 @@ def exact_applies(model: LinearModel, roughness: IrregularitySpectrum) -> bool:
     )
 
 
-def _distinct_rows(c_mat: FloatArray, d_vec: FloatArray) -> tuple[list[int], list[int]]:
-    """Output rows to compute (the first of each set of rows equal in every design, all-zero
-    rows skipped) and, per output, the row it copies (-1: identically zero)."""
-    first = np.concatenate([c_mat[0], d_vec[0][:, None]], axis=1)  # candidates from design 0
+def _distinct_rows(model: LinearModel) -> tuple[list[int], list[int]]:
+    """Output rows of the velocity model to compute: the first of each set of rows with
+    equal ``Y_q, Y_v, Y_a`` (every design) and ``W_v 1``, identically zero rows skipped; and
+    per output the kept row it copies (-1: zero)."""
+    w_v = model.w_v.sum(axis=1)
+    first = np.concatenate([model.y_q[0], model.y_v[0], model.y_a[0], w_v[:, None]], axis=1)
+
+    def rows(o: int) -> tuple[FloatArray, ...]:
+        return model.y_q[:, o], model.y_v[:, o], model.y_a[:, o], w_v[o : o + 1]
 
     def same(o: int, r: int) -> bool:
-        return bool(
-            np.array_equal(first[o], first[r])
-            and np.array_equal(c_mat[:, o], c_mat[:, r])
-            and np.array_equal(d_vec[:, o], d_vec[:, r])
+        return np.array_equal(first[o], first[r]) and all(
+            np.array_equal(x, y) for x, y in zip(rows(o), rows(r), strict=True)
         )
 
     keep: list[int] = []
     source: list[int] = []
     for o in range(first.shape[0]):
-        if not np.any(first[o]) and not np.any(c_mat[:, o]) and not np.any(d_vec[:, o]):
+        if not np.any(first[o]) and not any(np.any(x) for x in rows(o)):
             source.append(-1)
             continue
         match = next((j for j, r in enumerate(keep) if same(o, r)), None)
+        source.append(len(keep) if match is None else match)
         if match is None:
-            source.append(len(keep))
             keep.append(o)
-        else:
-            source.append(match)
     return keep, source
-
-
-def _closed_form_integrals(
-    a_mat: FloatArray, b_vec: FloatArray, c_mat: FloatArray, d_vec: FloatArray, omega: FloatArray
-) -> tuple[FloatArray, npt.NDArray[np.complex128], npt.NDArray[np.bool_]]:
-    """Band integrals of the small (one-dimensional car) systems by the compiled kernel,
-    each distinct output row once."""
-    keep, source = _distinct_rows(c_mat, d_vec)
-    values, poles, closed = small_band_integrals(
-        a_mat, b_vec, c_mat[:, keep], d_vec[:, keep], omega[:, 0], omega[:, 1]
-    )
-    padded = np.concatenate([values, np.zeros((*values.shape[:2], 1))], axis=2)
-    return padded[:, :, source], poles, closed  # source -1: the zero column
 
 
 def _exact_mean_square(
@@ -130,30 +118,42 @@ def _exact_mean_square(
     speed: float,
     bands: FloatArray,
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    system = velocity_state_space(model, sel)
+    """Band mean squares (B, nb, p) by the exact scheme, each distinct output row once."""
+    keep, source = _distinct_rows(model)
+    reduced = dataclasses.replace(
+        model,
+        y_q=model.y_q[:, keep],
+        y_v=model.y_v[:, keep],
+        y_a=model.y_a[:, keep],
+        w_u=model.w_u[keep],
+        w_v=model.w_v[keep],
+        outputs=tuple(model.outputs[o] for o in keep),
+    )
+    system = velocity_state_space(reduced, sel)
     a_mat, b_vec, c_mat, d_vec = system.a, system.b[..., 0], system.c, system.d[..., 0]
     batch, n = a_mat.shape[:2]
     omega = 2.0 * np.pi * bands
-    if n in SMALL_SIZES:  # one-dimensional cars: closed-form roots, no eigen-solver
-        integral, poles, closed = _closed_form_integrals(a_mat, b_vec, c_mat, d_vec, omega)
+    integral = np.zeros((batch, bands.shape[0], len(keep) + 1))  # the last: zero rows
+    if n in SMALL_SIZES:  # one-dimensional cars: closed form in one compiled loop
+        values, poles, good = small_band_integrals(
+            a_mat, b_vec, c_mat, d_vec, omega[:, 0], omega[:, 1]
+        )
+        integral[:, :, :-1] = values
     else:
         poles = np.zeros((batch, n), dtype=complex)
-        integral = np.zeros((batch, bands.shape[0], c_mat.shape[1]))
-        closed = np.zeros(batch, dtype=bool)
-    good = closed.copy()
-    rest = np.flatnonzero(~closed)
+        good = np.zeros(batch, dtype=bool)
+    rest = np.flatnonzero(~good)
     if rest.size:
         p_e, r_e, cond = system.select_designs(rest).modal_residues()
         good[rest] = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
         poles[rest] = p_e
-        residues = r_e[:, :, 0]
     check_stable(poles)
     if rest.size:
-        integral[rest] = rational_band_integral(
-            poles[rest], residues, d_vec[rest].astype(complex), omega[:, 0], omega[:, 1]
+        integral[rest, :, :-1] = rational_band_integral(
+            p_e, r_e[:, :, 0], d_vec[rest].astype(complex), omega[:, 0], omega[:, 1]
         )
     integral *= 2.0 * np.pi * roughness.roughness_coefficient * abs(speed)
-    return integral, good
+    return integral[:, :, source], good
 
 
 def _breakpoints(poles: npt.NDArray[np.complex128]) -> FloatArray:

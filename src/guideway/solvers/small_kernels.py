@@ -269,16 +269,24 @@ def _residues(
 
 @numba.njit(cache=True, error_model="numpy")
 def _band(
-    z: ComplexArray, res: ComplexArray, d: FloatArray, lo: float, hi: float, out: FloatArray
+    z: ComplexArray,
+    res: ComplexArray,
+    d: FloatArray,
+    lo: float,
+    hi: float,
+    out: FloatArray,
+    scratch: ComplexArray,
 ) -> None:  # pragma: no cover - compiled
-    """``int_lo^hi |D_o + sum_k R_ok / (jw - p_k)|^2 dw`` into ``out`` (p,)."""
+    """``int_lo^hi |D_o + sum_k R_ok / (jw - p_k)|^2 dw`` into ``out`` (p,); ``scratch``
+    (n + 2, n) holds ``alpha``, the logarithms and the cross terms (no allocation here)."""
     n_out, n = res.shape
-    alpha = -1j * z
-    span = np.empty(n, dtype=np.complex128)
+    alpha, span, cross = scratch[0], scratch[1], scratch[2:]
     for k in range(n):
-        span[k] = _clog(hi - alpha[k]) - _clog(lo - alpha[k])
+        alpha[k] = -1j * z[k]
+        # log(hi - alpha) - log(lo - alpha) as one logarithm: both lie in the lower half
+        # plane (Im = Re p < 0), so the arguments' difference is the ratio's argument
+        span[k] = _clog(_cdiv(hi - alpha[k], lo - alpha[k]))
     # cross_kl = (L_k - conj L_l) / (alpha_k - conj alpha_l) is Hermitian
-    cross = np.empty((n, n), dtype=np.complex128)
     for k in range(n):
         for j in range(k, n):
             cross[k, j] = _cdiv(span[k] - span[j].conjugate(), alpha[k] - alpha[j].conjugate())
@@ -311,6 +319,7 @@ def _kernel(
     adj_b = np.empty((n, n))
     z = np.empty(n, dtype=np.complex128)
     res = np.empty((c.shape[1], n), dtype=np.complex128)
+    scratch = np.empty((n + 2, n), dtype=np.complex128)
     for i in range(batch):
         _characteristic(a[i], coeffs)
         _adjugate_b(a[i], b[i], coeffs, adj_b)
@@ -320,7 +329,7 @@ def _kernel(
         ok[i] = good
         if good:
             for band in range(w1.shape[0]):
-                _band(z, res, d[i], w1[band], w2[band], out[i, band])
+                _band(z, res, d[i], w1[band], w2[band], out[i, band], scratch)
 
 
 def small_band_integrals(

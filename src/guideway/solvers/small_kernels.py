@@ -283,9 +283,7 @@ def _band(
     alpha, span, cross = scratch[0], scratch[1], scratch[2:]
     for k in range(n):
         alpha[k] = -1j * z[k]
-        # log(hi - alpha) - log(lo - alpha) as one logarithm: both lie in the lower half
-        # plane (Im = Re p < 0), so the arguments' difference is the ratio's argument
-        span[k] = _clog(_cdiv(hi - alpha[k], lo - alpha[k]))
+        span[k] = _clog(hi - alpha[k]) - _clog(lo - alpha[k])
     # cross_kl = (L_k - conj L_l) / (alpha_k - conj alpha_l) is Hermitian
     for k in range(n):
         for j in range(k, n):

@@ -21,8 +21,7 @@ LIMIT_LINES = 80
 SOLVERS_LIMIT_LINES = 60
 
 #: qualified name (module.Class.function) -> who is splitting it
-BEING_SPLIT: dict[str, str] = {
-}
+BEING_SPLIT: dict[str, str] = {}
 
 
 def _limit(path: Path) -> int:

@@ -192,6 +192,27 @@ class BeamModes:
         half = 0.5 * pad_length_m
         return (self.shape(x + half) - self.shape(x - half)) / pad_length_m
 
+    def pad_average_and_slope(
+        self, x_m: npt.ArrayLike, pad_length_m: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """:meth:`pad_average` and :meth:`pad_slope` together (the coupled solver needs
+        both at every step). For the closed-form modes ``sqrt(2) sin(m pi X / L)`` the
+        ``cos, sin`` of every mode come from powers of ``exp(i pi X / L)`` (two
+        exponentials per point instead of four sines and cosines per mode and point)."""
+        x = np.asarray(x_m, dtype=float)
+        if self._closed_form_span is None or pad_length_m <= 0.0:
+            return self.pad_average(x, pad_length_m), self.pad_slope(x, pad_length_m)
+        half, span = 0.5 * pad_length_m, self._closed_form_span
+        ends = np.stack(
+            [np.clip(x - half, 0.0, self.length_m), np.clip(x + half, 0.0, self.length_m)]
+        )
+        rot = np.exp(1j * (np.pi / span) * ends)
+        powers = np.cumprod(np.broadcast_to(rot, (self.n_modes, *rot.shape)), axis=0)
+        k = (np.arange(1, self.n_modes + 1) * np.pi / span).reshape((-1,) + (1,) * x.ndim)
+        scale = math.sqrt(2.0) / pad_length_m
+        average = scale * (powers[:, 0].real - powers[:, 1].real) / k
+        return average, scale * (powers[:, 1].imag - powers[:, 0].imag)
+
     def pad_average(self, x_m: npt.ArrayLike, pad_length_m: float) -> FloatArray:
         x = np.asarray(x_m, dtype=float)
         if pad_length_m <= 0.0:

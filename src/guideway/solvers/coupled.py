@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -57,22 +58,29 @@ from guideway.models.equations import LinearModel, assemble
 from guideway.models.linear_system import vehicle_poles
 from guideway.models.profiles import GuidewayProfile
 from guideway.models.vehicle import Car, Train, as_train
-from guideway.solvers.coupled_record import RunAccumulator
+from guideway.solvers.coupled_record import CoupledWindow, RunAccumulator
 from guideway.solvers.coupled_stepper import (
     AlphaMethod,
     chunk_times,
     initial_state,
     input_breaks,
     step_chunk,
+    step_chunk_compiled,
 )
 from guideway.solvers.coupled_system import CoupledSystem, static_reactions
 from guideway.solvers.results import ResultAccessors, history_psd
 
-__all__ = ["CoupledResponse", "CoupledSolver", "default_time_step", "static_reactions"]
+__all__ = [
+    "CoupledResponse", "CoupledSolver", "CoupledWindow", "default_time_step", "static_reactions",
+]  # fmt: skip
 
 FloatArray = npt.NDArray[np.floating[Any]]
 
 _CHUNK = 256
+#: sample times per chunk of the compiled stepper (memory per chunk: O(chunk x states))
+_CHUNK_COMPILED = 1024
+#: the steppers of ``CoupledSolver(engine=...)``
+_ENGINES = {"compiled": (step_chunk_compiled, _CHUNK_COMPILED), "numpy": (step_chunk, _CHUNK)}
 
 
 class _RunPlan(NamedTuple):
@@ -137,6 +145,9 @@ class CoupledResponse(ResultAccessors):
         (memory then does not grow with the steps).
     duration_s
         How long the run lasted [s] (its last step may be shortened to end there).
+    windows
+        A :class:`CoupledWindow` (RMS, peaks, largest midspan deflection) for each of the
+        ``windows_s`` asked of :meth:`CoupledSolver.solve`, without keeping histories.
     """
 
     rms: xr.Dataset
@@ -147,6 +158,7 @@ class CoupledResponse(ResultAccessors):
     time_step_s: float
     history: xr.Dataset | None
     duration_s: float = 0.0
+    windows: tuple[CoupledWindow, ...] = ()
 
     @functools.cached_property
     def psd(self) -> xr.Dataset:
@@ -184,6 +196,11 @@ class CoupledSolver:
         ``g`` [m/s^2] for the static weights.
     points_m
         Extra body points for acceleration.
+    engine
+        ``"compiled"`` (default): the steps compiled with numba
+        (:mod:`guideway.solvers.coupled_kernel`), a step costs about its arithmetic;
+        ``"numpy"``: the same steps vectorised over batches of steps with numpy (the
+        reference the compiled steps are tested against; results agree to rounding).
     """
 
     time_step_s: float | None = None
@@ -192,9 +209,12 @@ class CoupledSolver:
     standard_gravity: float = 9.81
     points_m: tuple[float, ...] = ()
     spectral_radius: float = 0.8
+    engine: str = "compiled"
 
     def __post_init__(self) -> None:
         check_in_range("spectral_radius", self.spectral_radius, 0.0, 1.0)
+        if self.engine not in _ENGINES:
+            raise GuidewayValueError("engine", self.engine, f"must be one of {sorted(_ENGINES)}")
 
     def solve(
         self,
@@ -206,13 +226,15 @@ class CoupledSolver:
         duration_s: float | None = None,
         window_s: tuple[float, float] | None = None,
         irregularity: GuidewayProfile | None = None,
+        windows_s: Sequence[tuple[float, float]] = (),
     ) -> CoupledResponse:
         """Run the train over the guideway.
 
         The train starts at rest in static equilibrium on a rigid approach, its front pad
         ``run_in_m`` before the first beam (default: just enough for the whole train), and
         runs for ``duration_s`` (default: until its last pad has left the last beam).
-        RMS and peaks are over ``window_s`` (default: the whole run). ``irregularity`` is any
+        RMS and peaks are over ``window_s`` (default: the whole run); ``windows_s`` asks for
+        the metrics of more windows (:attr:`CoupledResponse.windows`). ``irregularity`` is any
         profile with ``elevation(x)`` and ``gradient(x)`` added to the guideway.
         """
         speed = check_positive("speed_m_per_s", speed_m_per_s)
@@ -224,7 +246,7 @@ class CoupledSolver:
             model, guideway, speed_m_per_s=speed, origin0_m=origin0, irregularity=irregularity,
             coupling=self.coupling, standard_gravity=self.standard_gravity,
         )  # fmt: skip
-        plan = self._plan(system, duration, window_s)
+        plan = self._plan(system, duration, window_s, windows_s)
         acc = self._run(system, plan)
         rms, peaks = acc.window_datasets(0)
         max_d, max_m = acc.maxima()
@@ -232,12 +254,14 @@ class CoupledSolver:
             rms=rms, peak=peaks, max_deflection_m=max_d, max_moment_n_m=max_m,
             window_s=plan.windows_s[0], time_step_s=plan.dt,
             history=acc.history(duration, plan.dt), duration_s=duration,
+            windows=tuple(acc.window(i) for i in range(1, len(plan.windows_s))),
         )  # fmt: skip
 
     def _plan(
-        self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None
-    ) -> _RunPlan:
-        """The step (given or :func:`default_time_step`), the steps and the window."""
+        self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None,
+        windows_s: Sequence[tuple[float, float]],
+    ) -> _RunPlan:  # fmt: skip
+        """The step (given or :func:`default_time_step`), the steps and the windows."""
         model, guideway, speed = system.model, system.guideway, system.speed_m_per_s
         poles = vehicle_poles(model, finite_run=True)
         modes = guideway.beam.modes()
@@ -252,10 +276,9 @@ class CoupledSolver:
         check_positive("time_step_s", dt)
         # a shortened final step ends the run at duration_s exactly
         n_steps = max(1, int(np.ceil(duration / dt - 1e-9)))
-        window = (0.0, duration) if window_s is None else (float(window_s[0]), float(window_s[1]))
-        if not (0.0 <= window[0] < window[1] <= duration + 1e-12):
-            raise GuidewayValueError("window_s", window_s, f"must lie within [0, {duration:.4g}] s")
-        return _RunPlan(dt, n_steps, duration, [window])
+        windows = [_window("window_s", (0.0, duration) if window_s is None else window_s, duration)]
+        windows += [_window(f"windows_s[{i}]", w, duration) for i, w in enumerate(windows_s)]
+        return _RunPlan(dt, n_steps, duration, windows)
 
     def _run(self, system: CoupledSystem, plan: _RunPlan) -> RunAccumulator:
         """Step the run chunk by chunk, each chunk's samples into the accumulator."""
@@ -269,13 +292,25 @@ class CoupledSolver:
             system.model.pad_lengths_m, system.origin0_m, system.speed_m_per_s, plan.duration_s,
         )  # fmt: skip
         method = AlphaMethod.from_spectral_radius(self.spectral_radius)
-        for c0 in range(1, plan.n_steps + 1, _CHUNK):
-            idx = np.arange(c0, min(c0 + _CHUNK, plan.n_steps + 1))
+        stepper, chunk = _ENGINES[self.engine]
+        for c0 in range(1, plan.n_steps + 1, chunk):
+            idx = np.arange(c0, min(c0 + chunk, plan.n_steps + 1))
             t_before = float(plan.times_of(idx[:1] - 1)[0])
             tc, is_break = chunk_times(plan.times_of(idx), t_before, breaks, plan.dt)
-            state, out = step_chunk(system, state, tc, is_break, t_before, plan.dt, method)
+            state, out = stepper(system, state, tc, is_break, t_before, plan.dt, method)
             acc.add(out.t, system.outputs(out.d, out.v, out.qdd, out.ops))
         return acc
+
+
+def _window(name: str, window: Any, duration: float) -> tuple[float, float]:
+    """A ``(start, end)`` window [s] within ``[0, duration]``, or a clear error."""
+    try:
+        start, end = (float(w) for w in window)
+    except (TypeError, ValueError):
+        raise GuidewayValueError(name, window, "must be a (start_s, end_s) pair") from None
+    if not (0.0 <= start < end <= duration + 1e-12):
+        raise GuidewayValueError(name, window, f"must lie within [0, {duration:.4g}] s")
+    return start, end
 
 
 def _start_and_duration(

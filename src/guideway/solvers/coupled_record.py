@@ -8,6 +8,7 @@ samples themselves too (memory then grows with the steps).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -17,25 +18,48 @@ import xarray as xr
 from guideway.solvers.coupled_system import CoupledSystem, Samples
 from guideway.solvers.results import add_displacements, outputs_to_dataset
 
-__all__ = ["RunAccumulator", "WindowStats"]
+__all__ = ["CoupledWindow", "RunAccumulator", "WindowStats"]
 
 FloatArray = npt.NDArray[np.floating[Any]]
 
 
-class WindowStats:
-    """Running integral of ``y^2`` (trapezoidal) and peak ``|y|`` over ``[start, end]`` [s]
-    of samples added in time order."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class CoupledWindow:
+    """Metrics of a coupled run over one time window ``window_s`` [s].
 
-    def __init__(self, window_s: tuple[float, float], n_outputs: int) -> None:
+    ``rms`` divides the (trapezoidal) integral of ``y^2`` by the window's length,
+    ``rms_over_samples`` by the time between its first and last sample (the two agree when
+    samples fall on the window's ends); ``peak`` is the largest ``|y|`` and
+    ``max_deflection_m`` the largest midspan deflection [m, down] at the window's samples.
+    """
+
+    window_s: tuple[float, float]
+    rms: xr.Dataset
+    rms_over_samples: xr.Dataset
+    peak: xr.Dataset
+    max_deflection_m: xr.DataArray
+
+
+class WindowStats:
+    """Running integral of ``y^2`` (trapezoidal), peak ``|y|`` and largest midspan
+    deflection over ``[start, end]`` [s] of samples added in time order."""
+
+    def __init__(self, window_s: tuple[float, float], n_outputs: int, n_midspans: int) -> None:
         self.window_s = window_s
         self.sum_sq = np.zeros(n_outputs)
         self.peak = np.zeros(n_outputs)
+        self.max_deflection = np.full(n_midspans, -np.inf)
+        self.first_s = self.last_s = np.nan  # times of the first and last in-window samples
         self._prev: tuple[float, FloatArray] | None = None  # last in-window (time, y^2)
 
-    def add(self, t: FloatArray, y: FloatArray) -> None:
+    def add(self, t: FloatArray, y: FloatArray, deflection: FloatArray) -> None:
         inside = (t >= self.window_s[0] - 1e-12) & (t <= self.window_s[1] + 1e-12)
         if not np.any(inside):
             return
+        if self._prev is None:
+            self.first_s = float(t[inside][0])
+        self.last_s = float(t[inside][-1])
+        np.maximum(self.max_deflection, deflection[inside].max(axis=0), out=self.max_deflection)
         tw, sq = t[inside], y[inside] ** 2
         if self._prev is not None:
             tw = np.concatenate([[self._prev[0]], tw])
@@ -44,8 +68,10 @@ class WindowStats:
         self._prev = (float(tw[-1]), sq[-1])
         self.peak = np.maximum(self.peak, np.abs(y[inside]).max(axis=0))
 
-    def rms(self) -> FloatArray:
-        return np.asarray(np.sqrt(self.sum_sq / (self.window_s[1] - self.window_s[0])))
+    def rms(self, over_samples: bool = False) -> FloatArray:
+        """RMS over the window (``over_samples``: over its first to last sample)."""
+        span = self.last_s - self.first_s if over_samples else self.window_s[1] - self.window_s[0]
+        return np.asarray(np.sqrt(self.sum_sq / span))
 
 
 class RunAccumulator:
@@ -57,7 +83,7 @@ class RunAccumulator:
     ) -> None:
         self.system = system
         n_out, n_mid = len(system.model.outputs), system.midspans_m.size
-        self.windows = [WindowStats(w, n_out) for w in windows_s]
+        self.windows = [WindowStats(w, n_out, n_mid) for w in windows_s]
         self.max_deflection = np.full(n_mid, -np.inf)
         self.max_moment = np.full(n_mid, -np.inf)
         self._history: list[tuple[FloatArray, Samples]] | None = [] if keep_history else None
@@ -67,7 +93,7 @@ class RunAccumulator:
         np.maximum(self.max_deflection, samples.deflection.max(axis=0), out=self.max_deflection)
         np.maximum(self.max_moment, samples.moment.max(axis=0), out=self.max_moment)
         for window in self.windows:
-            window.add(t, samples.y)
+            window.add(t, samples.y, samples.deflection)
         if self._history is not None:
             self._history.append((t, samples))
 
@@ -83,6 +109,21 @@ class RunAccumulator:
             stats.peak[None], model, leading_dims=("design",), squeeze_design=True
         )
         return rms, peaks
+
+    def window(self, index: int) -> CoupledWindow:
+        """:class:`CoupledWindow` of window ``index``."""
+        stats = self.windows[index]
+        rms, peak = self.window_datasets(index)
+        over = outputs_to_dataset(
+            stats.rms(over_samples=True)[None], self.system.model, leading_dims=("design",),
+            squeeze_design=True, attrs={"window_start_s": stats.first_s,
+                                        "window_end_s": stats.last_s, "quantity": "rms"},
+        )  # fmt: skip
+        coords = {"midspan_x_m": ("midspan", self.system.midspans_m)}
+        defl = xr.DataArray(stats.max_deflection, dims="midspan", coords=coords,
+                            attrs={"units": "m"})  # fmt: skip
+        return CoupledWindow(window_s=stats.window_s, rms=rms, rms_over_samples=over, peak=peak,
+                             max_deflection_m=defl)  # fmt: skip
 
     def maxima(self) -> tuple[xr.DataArray, xr.DataArray]:
         """Largest midspan deflection [m, down] and sagging moment [N m] over the run."""

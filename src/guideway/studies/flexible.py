@@ -210,27 +210,28 @@ def run_train(
     )
     t0 = (SETTLING_SPANS * NMI92_FLEX_SPAN_M + train_length) / speed
     period_s = period_m / speed
-    res = CoupledSolver(standard_gravity=G).solve(
+    res = CoupledSolver(standard_gravity=G, store_history=False).solve(
         train, guideway, speed_m_per_s=speed, duration_s=t0 + 2 * period_s,
         irregularity=irregularity,
+        windows_s=[(t0, t0 + period_s), (t0 + period_s, t0 + 2 * period_s)],
     )  # fmt: skip
-    assert res.history is not None
-    hist = res.history
-    first = _window_rms(hist, t0, t0 + period_s)
-    rms = _window_rms(hist, t0 + period_s, t0 + 2 * period_s)
-    acc = rms["acceleration"]
-    loc = hist.point_location.values
-    per_loc = {k: float(acc[loc == k].max()) / G for k in ("center", "s1", "s6")}
-    change = max(float(np.max(np.abs(rms[k] / first[k] - 1.0))) for k in rms)
+    # RMS over the samples of each period (as the histories' trapezoidal RMS)
+    first, second = (w.rms_over_samples for w in res.windows)
+    acc = second["acceleration"]
+    loc = acc.point_location.values
+    per_loc = {k: float(acc.values[loc == k].max()) / G for k in ("center", "s1", "s6")}
+    change = max(
+        float(np.max(np.abs(second[k].values / first[k].values - 1.0)))
+        for k in ("acceleration", "gap")
+    )
     y_star = span.y_star_m(NMI92_FLEX_VEHICLE_MASS_KG * G)
-    t = hist.time.values
-    steady = t >= t0 - 1e-12
+    steady = max(float(w.max_deflection_m.max()) for w in res.windows)
     return TrainRun(
-        max_midspan_deflection_over_ystar=float(hist.deflection.values[steady].max()) / y_star,
+        max_midspan_deflection_over_ystar=steady / y_star,
         acc_rms_g_center=per_loc["center"],
         acc_rms_g_front=per_loc["s1"],
         acc_rms_g_rear=per_loc["s6"],
-        gap_rms_m=float(rms["gap"].max()),
+        gap_rms_m=float(second["gap"].values.max()),
         settling_change=change,
         max_midspan_deflection_run_over_ystar=float(res.max_deflection_m.max()) / y_star,
     )

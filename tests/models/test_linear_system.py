@@ -15,6 +15,7 @@ from guideway.models.linear_system import (
     StateSpace,
     check_stable,
     held_still_matrix,
+    modal_state_space,
     momentum_state_space,
     vehicle_poles,
     vehicle_state_space,
@@ -200,3 +201,17 @@ def test_shapes_and_labels_are_checked():
     assert ss.state_labels[: model.n_dof] == model.dof_labels
     assert len(ss.output_labels) == len(model.outputs)
     assert ss.input_labels[-1].endswith(".rate")
+
+
+def test_beam_modes_realisation_poles_and_static_response():
+    """Per mode: poles -zeta w +- j w sqrt(1 - zeta^2), static compliance 1/(m w^2)."""
+    w = np.array([10.0, 40.0, 90.0])
+    zeta = np.array([0.02, 0.05, 0.3])
+    mass = 3.0e4
+    ss = modal_state_space(w, zeta, mass)
+    expected = -zeta * w + 1j * w * np.sqrt(1 - zeta**2)
+    upper = np.sort_complex(ss.poles())[:, 1]  # the pole with Im > 0
+    np.testing.assert_allclose(upper, expected, rtol=1e-12)
+    h0 = ss.frequency_response([1e-9])[:, 0, 0, 0]
+    np.testing.assert_allclose(h0.real, 1 / (mass * w**2), rtol=1e-9)
+    check_stable(ss.poles())

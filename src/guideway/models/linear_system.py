@@ -42,6 +42,7 @@ __all__ = [
     "StateSpace",
     "check_stable",
     "held_still_matrix",
+    "modal_state_space",
     "momentum_state_space",
     "vehicle_poles",
     "vehicle_state_space",
@@ -435,4 +436,27 @@ def velocity_state_space(model: LinearModel, designs: npt.ArrayLike | None = Non
         state_labels=(*(f"{lab}.relative" for lab in labels), *(f"{lab}.rate" for lab in labels)),
         input_labels=("guideway_velocity",),
         output_labels=_output_labels(model),
+    )
+
+
+def modal_state_space(
+    omega_rad_s: npt.ArrayLike, damping_ratio: npt.ArrayLike, modal_mass_kg: float
+) -> StateSpace:
+    """One SISO system per beam mode (the batch axis): ``m (eta'' + 2 zeta w eta' + w^2 eta)
+    = Q``, states ``[eta, eta']``, input the generalised force ``Q`` [N], output ``eta``."""
+    w = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+    z = np.broadcast_to(np.asarray(damping_ratio, dtype=float), w.shape)
+    a = np.zeros((w.size, 2, 2))
+    a[:, 0, 1] = 1.0
+    a[:, 1, 0] = -(w**2)
+    a[:, 1, 1] = -2 * z * w
+    b = np.zeros((w.size, 2, 1))
+    b[:, 1, 0] = 1.0 / modal_mass_kg
+    return StateSpace.from_arrays(
+        a,
+        b,
+        [[1.0, 0.0]],
+        state_labels=("modal_displacement", "modal_velocity"),
+        input_labels=("generalised_force",),
+        output_labels=("modal_displacement",),
     )

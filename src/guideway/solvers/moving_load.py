@@ -27,6 +27,7 @@ import xarray as xr
 
 from guideway.errors import GuidewayValueError, check_finite, check_nonnegative, check_positive
 from guideway.models.beams import Guideway
+from guideway.models.linear_system import modal_state_space
 from guideway.solvers.results import ResultAccessors, ResultDataset, as_result, history_psd
 from guideway.solvers.time_domain import discretise
 
@@ -224,17 +225,17 @@ def default_time_step(guideway: Guideway, speed: float, duration: float) -> floa
 def integrate_modes(modes: object, forces: FloatArray, dt: float) -> FloatArray:
     """Modal coordinates and velocities (T, beams, modes, 2) from rest under generalised
     forces ``forces`` (T, beams, modes), exact first-order hold per mode."""
-    omega = modes.omega  # type: ignore[attr-defined]
-    zeta = modes.damping_ratio  # type: ignore[attr-defined]
-    modal_mass = modes.mass_per_length_kg_m * modes.length_m  # type: ignore[attr-defined]
-    n_m = omega.size
+    system = modal_state_space(
+        modes.omega,  # type: ignore[attr-defined]
+        modes.damping_ratio,  # type: ignore[attr-defined]
+        modes.mass_per_length_kg_m * modes.length_m,  # type: ignore[attr-defined]
+    )
+    n_m = system.batch_size
     phis = np.zeros((n_m, 2, 2))
     g0s = np.zeros((n_m, 2))
     g1s = np.zeros((n_m, 2))
     for m in range(n_m):
-        a = np.array([[0.0, 1.0], [-(omega[m] ** 2), -2 * zeta[m] * omega[m]]])
-        b = np.array([[0.0], [1.0 / modal_mass]])
-        phi, g0, g1 = discretise(a, b, dt)
+        phi, g0, g1 = discretise(system.a[m], system.b[m], dt)
         phis[m], g0s[m], g1s[m] = phi, g0[:, 0], g1[:, 0]
     forcing = forces[:-1, :, :, None] * g0s + forces[1:, :, :, None] * g1s  # (T-1, B, M, 2)
     state = np.zeros((*forces.shape[1:], 2))

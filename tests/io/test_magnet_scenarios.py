@@ -138,3 +138,11 @@ def test_eds_speed_that_does_not_lift_off_or_is_unstable_is_named():
     data["magnets"]["nominal_gap_m"] = 0.01
     with pytest.raises(ScenarioError, match="not a key of type = 'eds'"):
         parse_scenario(data)
+
+
+def test_tolerance_on_a_magnet_scenario_is_refused_not_solved_linearly(tmp_path):
+    result = CliRunner().invoke(
+        main, ["tolerance", str(EXAMPLES / "ems_touchdown.toml"), "--out", str(tmp_path / "t")]
+    )
+    assert result.exit_code == 2, result.output
+    assert "magnets" in result.output

@@ -150,6 +150,12 @@ def solve_scenario(sc: Scenario, *, store_history: bool = True) -> ScenarioResul
     """Solve everything ``sc`` asks for (see the module docstring). ``store_history=False``
     keeps only the coupled run's metrics (memory independent of the number of steps;
     its RMS and peaks are the same)."""
+    if sc.magnets is not None:  # never solved as its linear equivalent without saying so
+        raise ScenarioError(
+            "magnets", "[magnets]",
+            "is run in the time domain by `guideway run` only (guideway.io.magnet_scenario); "
+            "`tolerance`, `sweep` and the linear solvers do not take it: remove [magnets]",
+        )  # fmt: skip
     vehicle = sc.vehicle_model()
     speed = sc.operation.speed_m_per_s
     points = sc.output_points_m()

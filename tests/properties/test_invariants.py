@@ -9,28 +9,17 @@ from hypothesis import strategies as st
 
 import guideway as gw
 from guideway.models.equations import assemble
+from guideway.models.topologies import lookup, registered
 from guideway.solvers.random import RandomResponseSolver, system_poles
-
-ratios = st.floats(0.05, 1.0)
-freqs = st.floats(0.3, 2.0)
 
 
 @st.composite
 def designs(draw: st.DrawFn) -> gw.SuspensionDesign:
-    model = draw(st.sampled_from(list(gw.SuspensionModel)))
-    if model is gw.SuspensionModel.I:
-        return gw.SuspensionDesign(
-            model=model, f_s_hz=draw(freqs), zeta_s=draw(ratios), zeta_a=draw(ratios)
-        )
-    return gw.SuspensionDesign(
-        model=model,
-        f_s_hz=draw(freqs),
-        zeta_s=draw(ratios),
-        f_u_hz=draw(st.floats(1.0, 8.0)),
-        zeta_u=0.0 if model is gw.SuspensionModel.II else draw(ratios),
-        zeta_a=draw(ratios) if model is gw.SuspensionModel.IV else 0.0,
-        mass_ratio=draw(st.floats(0.05, 0.5)),
-    )
+    """Any registered topology, each design parameter drawn from its typical range (the
+    strategy follows the registry: a newly registered model is drawn too)."""
+    topology = lookup(draw(st.sampled_from(registered())))
+    values = {p.name: draw(st.floats(*p.typical_range())) for p in topology.design_parameters}
+    return gw.SuspensionDesign.from_parameters(topology.name, values)
 
 
 @st.composite
@@ -113,11 +102,10 @@ def test_energy_dissipation_is_never_negative(car):
 @given(design=designs(), mass=st.floats(100.0, 1e6))
 def test_design_physical_round_trip(design, mass):
     back = design.to_physical(mass).to_design(mass)
-    for name in ("f_s_hz", "zeta_s", "zeta_a", "zeta_u"):
-        assert getattr(back, name) == pytest.approx(getattr(design, name), rel=1e-12, abs=1e-15)
-    if design.model.has_magnet_module:
-        assert back.f_u_hz == pytest.approx(design.f_u_hz, rel=1e-12)
-        assert back.mass_ratio == pytest.approx(design.mass_ratio, rel=1e-12)
+    assert back.model == design.model
+    assert back.parameters().keys() == design.parameters().keys()
+    for name, value in design.parameters().items():
+        assert back.parameters()[name] == pytest.approx(value, rel=1e-12, abs=1e-15)
     share = design.to_physical(mass).share(4)
     assert share.to_design(mass / 4).f_s_hz == pytest.approx(design.f_s_hz, rel=1e-12)
 

@@ -76,12 +76,22 @@ closest key for a typo.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    create_model,
+    model_validator,
+)
 
 from guideway.errors import (
     GuidewayValueError,
@@ -102,7 +112,8 @@ from guideway.models.span_profiles import (
     superpose,
 )
 from guideway.models.spectra import get_spectrum
-from guideway.models.suspension import SuspensionDesign, SuspensionModel
+from guideway.models.suspension import SuspensionDesign
+from guideway.models.topologies import Parameter, lookup, registered
 from guideway.models.vehicle import Car, Train
 
 __all__ = ["Scenario", "load_scenario", "parse_scenario"]
@@ -164,13 +175,86 @@ class _Strict(BaseModel):
 
 
 class SuspensionSection(_Strict):
-    model: Literal["I", "II", "III", "IV"]
-    f_s_hz: Annotated[float, _bounded(0.0, 100.0, low_open=True, unit="Hz")]
-    zeta_s: Ratio = 0.0
-    zeta_a: Ratio = 0.0
-    f_u_hz: Annotated[float, _bounded(0.0, 1000.0, low_open=True, unit="Hz")] | None = None
-    zeta_u: Ratio = 0.0
-    mass_ratio: float | None = None
+    """``[suspension]``: ``model`` names a registered topology, the other keys are the
+    design parameters of the registered topologies. The keys, their types and bounds are
+    derived from the registry (:mod:`guideway.models.topologies`): validating this class
+    validates with :func:`suspension_section`, built for the topologies registered now."""
+
+    model: str
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _by_registry(cls, data: Any, handler: Any) -> Any:
+        if cls is SuspensionSection:
+            return suspension_section().model_validate(data)
+        return handler(data)
+
+    @classmethod
+    def resolved(cls) -> type[SuspensionSection]:
+        """The class with the keys of the topologies registered now."""
+        return suspension_section() if cls is SuspensionSection else cls
+
+    def __reduce__(self) -> Any:
+        # the schema class is built at run time: pickle the keys as given, rebuild on load
+        return (_section_from, (self.model_dump(exclude_unset=True),))
+
+    def parameters(self) -> dict[str, Any]:
+        """The design parameters given (keys set in the file, ``model`` excluded)."""
+        return {k: getattr(self, k) for k in self.model_fields_set if k != "model"}
+
+
+def _section_from(data: dict[str, Any]) -> SuspensionSection:
+    return suspension_section().model_validate(data)
+
+
+def resolve_section(annotation: Any) -> Any:
+    """``annotation``, or for ``[suspension]`` the class with the registry's keys now."""
+    if isinstance(annotation, type) and issubclass(annotation, SuspensionSection):
+        return annotation.resolved()
+    return annotation
+
+
+def _parameter_type(p: Parameter) -> Any:
+    """The scenario key's type and bounds for a topology parameter (by its kind)."""
+    unit = "" if p.unit == "-" else p.unit
+    if p.kind == "ratio":
+        return Ratio
+    if p.kind == "fraction":  # checked by the model: must be in (0, 1)
+        return float
+    low_open = p.kind == "positive"
+    return Annotated[float, _bounded(0.0, p.high, low_open=low_open, unit=unit)]
+
+
+_SECTIONS: dict[tuple[tuple[str, int], ...], type[SuspensionSection]] = {}
+
+
+def suspension_section() -> type[SuspensionSection]:
+    """The ``[suspension]`` schema of the registered topologies: ``model`` one of their
+    names; every parameter of any of them a key (required if every model requires it),
+    with the bounds of its kind (:class:`~guideway.models.topologies.Parameter`)."""
+    names = registered()
+    key = tuple((n, id(lookup(n))) for n in names)
+    if key not in _SECTIONS:
+        topologies = [lookup(n) for n in names]
+        params: dict[str, Parameter] = {}
+        for t in topologies:
+            params.update({p.name: p for p in t.design_parameters if p.name not in params})
+        order = [f.name for f in dataclasses.fields(SuspensionDesign)]
+        ranked = sorted(params, key=lambda n: order.index(n) if n in order else len(order))
+        fields: dict[str, Any] = {"model": (Literal[tuple(names)], ...)}
+        for name in ranked:
+            p = params[name]
+            every = all(
+                any(q.name == name and q.required for q in t.design_parameters) for t in topologies
+            )
+            fields[name] = (_parameter_type(p), ...) if every else (
+                _parameter_type(p) | None, p.default
+            )  # fmt: skip
+        _SECTIONS[key] = create_model(
+            "SuspensionSection", __base__=SuspensionSection, __doc__=SuspensionSection.__doc__,
+            **fields,
+        )  # fmt: skip
+    return _SECTIONS[key]
 
 
 class VehicleSection(_Strict):
@@ -537,11 +621,8 @@ class Scenario(_Strict):
         s = self.suspension
         return _field_errors(
             "suspension",
-            lambda: SuspensionDesign(
-                model=SuspensionModel(s.model), f_s_hz=s.f_s_hz, zeta_s=s.zeta_s, zeta_a=s.zeta_a,
-                f_u_hz=s.f_u_hz, zeta_u=s.zeta_u, mass_ratio=s.mass_ratio,
-            ),
-        )  # fmt: skip
+            lambda: SuspensionDesign.from_parameters(s.model, s.parameters()),
+        )
 
     @property
     def _mirror(self) -> float:
@@ -763,6 +844,7 @@ def _section_fields(path: tuple[Any, ...]) -> list[str]:
         model = field.annotation
         for arg in getattr(model, "__args__", ()):  # Optional[Section]
             model = arg if hasattr(arg, "model_fields") else model
+        model = resolve_section(model)
     return list(getattr(model, "model_fields", {}).keys())
 
 

@@ -35,7 +35,13 @@ from pydantic import ValidationError
 from guideway.errors import GuidewayValueError, ResourceLimitError, ScenarioError, closest_match
 from guideway.files import read_text
 from guideway.io.pipeline import solve_scenario
-from guideway.io.scenario import PROFILE_SECTIONS, Scenario, _translate, parse_scenario
+from guideway.io.scenario import (
+    PROFILE_SECTIONS,
+    Scenario,
+    _translate,
+    parse_scenario,
+    resolve_section,
+)
 from guideway.solvers.random import RandomResponseSolver
 from guideway.solvers.results import select_location
 from guideway.studies.sweeps import Axis, Batching, Linspace, SweepSpec, set_path
@@ -47,7 +53,7 @@ def valid_paths() -> list[str]:
     """Every parameter path a sweep axis may address."""
     paths = []
     for section, field in Scenario.model_fields.items():
-        annotation = field.annotation
+        annotation = resolve_section(field.annotation)
         sub = getattr(annotation, "model_fields", None)
         if sub is None:
             for arg in getattr(annotation, "__args__", ()):

@@ -121,8 +121,8 @@ def _validate(obj: Any, fields: tuple[str, ...], own: Mapping[str, Any], check: 
     for name in extra:
         if name in fields or name not in own:
             raise GuidewayValueError(
-                f"extra.{name}", extra[name],
-                f"is not a further parameter of Model {model}; its parameters: "
+                name, extra[name],
+                f"is not a parameter of Model {model}; its parameters: "
                 + ", ".join(own),
             )  # fmt: skip
     defaults = {f.name: f.default for f in dataclasses.fields(obj)}

@@ -72,7 +72,8 @@ class Parameter:
     damping ratio, in [0, :data:`MAX_DAMPING_RATIO`]) or ``fraction`` (in (0, 1)).
     ``default`` is the value when not given (None: unset); a ``required`` parameter must
     be given. ``high`` is the largest plausible value a scenario file may give (None: no
-    bound beyond the kind's).
+    bound beyond the kind's). ``typical`` is a range of usual designs (examples and the
+    property tests draw from it; None: by kind, see :meth:`typical_range`).
     """
 
     name: str
@@ -82,6 +83,13 @@ class Parameter:
     default: float | None = 0.0
     required: bool = False
     high: float | None = None
+    typical: tuple[float, float] | None = None
+
+    def typical_range(self) -> tuple[float, float]:
+        """:attr:`typical`, else by kind: ratios 0.05-1, fractions 0.05-0.5, others 0.1-10."""
+        if self.typical is not None:
+            return self.typical
+        return {"ratio": (0.05, 1.0), "fraction": (0.05, 0.5)}.get(self.kind, (0.1, 10.0))
 
     def check(self, value: float | None, model: str) -> float | None:
         """The value checked by its kind (``value`` None: required or unset)."""
@@ -347,12 +355,15 @@ def lookup(name: object, field: str = "model") -> Topology:
 
 # ---- Models I-IV [NMI92 Table 2.1] ---------------------------------------------------------
 
-F_S = Parameter("f_s_hz", "Hz", "secondary frequency omega_s/2pi", required=True, high=100.0)
+F_S = Parameter(
+    "f_s_hz", "Hz", "secondary frequency omega_s/2pi", required=True, high=100.0,
+    typical=(0.3, 2.0),
+)  # fmt: skip
 ZETA_S = Parameter("zeta_s", "-", "secondary damping ratio B_s/(2 sqrt(K_s m_s))", "ratio")
 ZETA_A = Parameter("zeta_a", "-", "absolute damping ratio", "ratio")
 F_U = Parameter(
     "f_u_hz", "Hz", "magnetic frequency sqrt(K_u/(m_u+m_s))/2pi", default=None, required=True,
-    high=1000.0,
+    high=1000.0, typical=(1.0, 8.0),
 )  # fmt: skip
 ZETA_U = Parameter("zeta_u", "-", "magnetic damping ratio B_u/(2 sqrt(K_u m_u))", "ratio")
 MASS_RATIO = Parameter(

@@ -332,3 +332,115 @@ def test_a_misspelt_key_of_the_registered_model_is_named(tmp_path):
     data["suspension"] = {"model": "IV+inerter", **IV, "inertance_ratio": -0.1}
     with pytest.raises(ScenarioError, match=r"suspension\.inertance_ratio"):
         parse_scenario(data)
+
+
+# ---- a second secondary stage: two internal degrees of freedom per suspension -------------
+
+BOGIE_RATIO = Parameter("bogie_ratio", "-", "bogie mass / body mass", "positive", None, True)
+F_P = Parameter("f_p_hz", "Hz", "bogie stage sqrt(K_p/m_b)/2pi", default=None, required=True)
+ZETA_P = Parameter("zeta_p", "-", "bogie stage B_p/(2 sqrt(K_p m_b))", "ratio")
+M_B = Parameter("bogie_mass", "kg", "m_b, between the two stages", required=True)
+K_P = Parameter("bogie_stiffness", "N/m", "K_p, bogie to module", required=True)
+B_P = Parameter("bogie_damping", "N s/m", "B_p, bogie to module", "nonnegative")
+
+
+class TwoStage(Topology):
+    """body --(K_s, B_s)-- bogie m_b --(K_p, B_p)-- module m_u --(K_u, B_u)-- guideway."""
+
+    name = "two-stage"
+    dofs = ("bogie", "module")  # gap and module acceleration at the module, stroke to bogie
+
+    def __init__(self) -> None:
+        iii = {p.name: p for p in (*lookup("III").design_parameters,)}
+        phys = {p.name: p for p in lookup("III").element_parameters}
+        self.design_parameters = (*iii.values(), BOGIE_RATIO, F_P, ZETA_P)
+        self.element_parameters = (*phys.values(), M_B, K_P, B_P)
+
+    def to_physical(self, design, sprung_mass):
+        m_s = sprung_mass
+        e = lookup("III").to_physical(design, m_s)
+        m_b = float(design["bogie_ratio"]) * m_s
+        k_p = (2 * math.pi * float(design["f_p_hz"])) ** 2 * m_b
+        b_p = 2 * float(design["zeta_p"] or 0.0) * math.sqrt(k_p * m_b)
+        del e["absolute_damping"]
+        return {**e, "bogie_mass": m_b, "bogie_stiffness": k_p, "bogie_damping": b_p}
+
+    def to_design(self, elements, sprung_mass):
+        d = lookup("III").to_design({**elements, "absolute_damping": 0.0}, sprung_mass)
+        del d["zeta_a"]
+        m_b, k_p = elements["bogie_mass"], elements["bogie_stiffness"]
+        return {
+            **d,
+            "bogie_ratio": m_b / sprung_mass,
+            "f_p_hz": math.sqrt(k_p / m_b) / (2 * math.pi),
+            "zeta_p": elements["bogie_damping"] / (2 * math.sqrt(k_p * m_b)),
+        }
+
+    def sprung_fraction(self, design):
+        r, beta = float(design["mass_ratio"]), float(design["bogie_ratio"])
+        return 1.0 / (1.0 + beta + r / (1.0 - r))
+
+    def unsprung_mass(self, elements):
+        return elements["magnet_mass"] + elements["bogie_mass"]
+
+    def stamp(self, s, nodes, e):
+        bogie, module = nodes.dofs["bogie"], nodes.dofs["module"]
+        s.spring(nodes.body, bogie, e["secondary_stiffness"])
+        s.damper(nodes.body, bogie, e["secondary_damping"])
+        s.point_mass(bogie, e["bogie_mass"])
+        s.spring(bogie, module, e["bogie_stiffness"])
+        s.damper(bogie, module, e["bogie_damping"])
+        s.point_mass(module, e["magnet_mass"])
+        s.spring(module, nodes.guideway, e["magnetic_stiffness"])
+        s.damper(module, nodes.guideway, e["magnetic_damping"])
+
+
+TWO_STAGE = dict(
+    f_s_hz=1.0, zeta_s=0.3, f_u_hz=5.0, zeta_u=0.3, mass_ratio=0.2,
+    extra={"bogie_ratio": 0.1, "f_p_hz": 4.0, "zeta_p": 0.2},
+)  # fmt: skip
+
+
+@pytest.fixture
+def two_stage():
+    topology = register(TwoStage())
+    yield topology
+    unregister(topology.name)
+
+
+def test_a_second_secondary_stage_against_its_hand_written_three_mass_model(two_stage):
+    design = gw.SuspensionDesign(model="two-stage", **TWO_STAGE)
+    car = gw.Car.heave_model(design=design, sprung_mass=M_S)
+    model = assemble(car)
+    assert model.dof_labels == ("car0.heave", "car0.bogie.s1", "car0.module.s1")
+    e = design.to_physical(M_S)
+    m_b = e.extra["bogie_mass"]
+    assert car.total_mass == pytest.approx(M_S + m_b + e.magnet_mass, rel=1e-15)
+    assert design.sprung_mass_from_total(car.total_mass) == pytest.approx(M_S, rel=1e-12)
+    k_s, b_s = e.secondary_stiffness, e.secondary_damping
+    k_p, b_p = e.extra["bogie_stiffness"], e.extra["bogie_damping"]
+    k_u, b_u = e.magnetic_stiffness, e.magnetic_damping
+    m = np.diag([M_S, m_b, e.magnet_mass])
+    k = np.array([[k_s, -k_s, 0], [-k_s, k_s + k_p, -k_p], [0, -k_p, k_p + k_u]])
+    c = np.array([[b_s, -b_s, 0], [-b_s, b_s + b_p, -b_p], [0, -b_p, b_p + b_u]])
+    rough = gw.NMI92_ROUGHNESS
+    poles = np.linalg.eigvals(model.state_matrix()[0])
+    points = sorted({abs(p.imag) / (2 * math.pi) for p in poles if 0.6 < abs(p.imag) < 500})
+
+    def psd(f: float, which: str) -> float:
+        w = 2 * math.pi * f
+        h = np.linalg.solve(k - w * w * m + 1j * w * c, np.array([0, 0, k_u + 1j * w * b_u]))
+        y = {"acc": -w * w * h[0], "gap": h[2] - 1.0, "stroke": h[0] - h[1]}[which]
+        return float(abs(y) ** 2 * rough.temporal_psd(np.array([f]), SPEED)[0])
+
+    got = _rms(
+        RandomResponseSolver(band_hz=(0.1, 80.0)).solve(car, speed_m_per_s=SPEED, roughness=rough)
+    )
+    kw = dict(points=points, limit=500, epsrel=1e-10)
+    for which, value in (
+        ("acc", got.acceleration.sel(point=0).item()),
+        ("gap", got.gap.item()),
+        ("stroke", got.stroke.item()),
+    ):
+        expected = math.sqrt(quad(psd, 0.1, 80.0, args=(which,), **kw)[0])
+        assert value == pytest.approx(expected, rel=1e-7), which

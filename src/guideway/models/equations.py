@@ -40,7 +40,13 @@ import numpy.typing as npt
 from guideway.errors import GuidewayValueError, check_finite
 from guideway.models.design_batch import CarBatch
 from guideway.models.suspension import Suspension
-from guideway.models.topologies import INERTIAL, MountNodes, Node, Stamp, Topology
+from guideway.models.topologies import (
+    SUSPENSION_OUTPUTS,
+    MountNodes,
+    Node,
+    Stamp,
+    Topology,
+)
 from guideway.models.vehicle import Car, Train, as_train
 
 __all__ = ["LinearModel", "OutputInfo", "assemble"]
@@ -284,34 +290,35 @@ def _point_rows(
 
 
 def _mount_rows(s: Stamp, layout: _Layout, c: int, car: Car) -> list[Row]:
-    """Per suspension: ``gap`` (contact node - guideway), ``stroke`` (body - the node under
-    it) and ``module_acceleration`` (the contact node), read at the topology's nodes."""
+    """Per suspension the rows its topology defines (:meth:`Topology.outputs`): ``gap``,
+    ``stroke`` and ``module_acceleration``, in that order."""
     batch, n = s.mass.shape[:2]
     m = s.input_stiffness.shape[2]
     zero_n, zero_m = np.zeros((batch, n)), np.zeros(m)
     rows: list[Row] = []
     for k, mount in enumerate(car.mounts):
         loc, x = f"s{k + 1}", mount.position_m
-        topology, nodes = layout.topologies[c][k], layout.nodes[c][k]
-        contact = topology.contact(nodes)
-        gap_q, gap_u = _difference(contact, nodes.guideway, n, m)
-        stroke_q, stroke_u = _difference(nodes.body, topology.below_body(nodes), n, m)
-        acc_q, _ = _difference(contact, INERTIAL, n, m)
-        wide = lambda v: np.broadcast_to(v, (batch, n))  # noqa: E731
-        rows.append((OutputInfo("gap", c, loc, x), wide(gap_q), zero_n, zero_n, gap_u, zero_m))
-        rows.append(
-            (OutputInfo("stroke", c, loc, x), wide(stroke_q), zero_n, zero_n, stroke_u, zero_m)
-        )
-        rows.append(
-            (
-                OutputInfo("module_acceleration", c, loc, x),
-                zero_n,
-                zero_n,
-                wide(acc_q),
-                zero_m,
-                zero_m,
-            )
-        )
+        topology = layout.topologies[c][k]
+        defined = topology.outputs(layout.nodes[c][k])
+        if set(defined) != set(SUSPENSION_OUTPUTS):
+            raise GuidewayValueError(
+                f"Model {topology.name} outputs", sorted(defined),
+                f"a topology must define exactly {', '.join(SUSPENSION_OUTPUTS)}",
+            )  # fmt: skip
+        for quantity in SUSPENSION_OUTPUTS:
+            out = defined[quantity]
+            q, u = _difference(out.a, out.b, n, m)
+            wide = np.broadcast_to(q, (batch, n))
+            info = OutputInfo(quantity, c, loc, x)
+            if out.derivative == 0:
+                rows.append((info, wide, zero_n, zero_n, u, zero_m))
+            elif not u.any():
+                rows.append((info, zero_n, zero_n, wide, zero_m, zero_m))
+            else:
+                raise GuidewayValueError(
+                    f"Model {topology.name} outputs.{quantity}", "guideway",
+                    "an acceleration output cannot involve the guideway (no input acceleration)",
+                )  # fmt: skip
     return rows
 
 

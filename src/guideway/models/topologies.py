@@ -45,8 +45,10 @@ from guideway.errors import (
 __all__ = [
     "INERTIAL",
     "MAX_DAMPING_RATIO",
+    "SUSPENSION_OUTPUTS",
     "MountNodes",
     "Node",
+    "OutputRow",
     "Parameter",
     "Stamp",
     "Topology",
@@ -287,6 +289,31 @@ class Topology(abc.ABC):
     def below_body(self, nodes: MountNodes) -> Node:
         """The node under the body (the ``stroke`` output is body minus this node)."""
         return nodes.dofs[self.dofs[0]] if self.dofs else nodes.guideway
+
+    def outputs(self, nodes: MountNodes) -> dict[str, OutputRow]:
+        """This suspension's output rows, one per :data:`SUSPENSION_OUTPUTS` quantity: by
+        default ``gap`` = contact - guideway, ``stroke`` = body - the node under it,
+        ``module_acceleration`` = the contact node's acceleration."""
+        contact = self.contact(nodes)
+        return {
+            "gap": OutputRow(contact, nodes.guideway),
+            "stroke": OutputRow(nodes.body, self.below_body(nodes)),
+            "module_acceleration": OutputRow(contact, INERTIAL, derivative=2),
+        }
+
+
+#: the per-suspension output quantities every topology reports (rows in this order)
+SUSPENSION_OUTPUTS = ("gap", "stroke", "module_acceleration")
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class OutputRow:
+    """An output ``d^k/dt^k (x_a - x_b)``, ``k`` = ``derivative`` (0: displacement, 2:
+    acceleration; an acceleration may not involve the guideway)."""
+
+    a: Node
+    b: Node
+    derivative: Literal[0, 2] = 0
 
 
 _REGISTRY: dict[str, Topology] = {}

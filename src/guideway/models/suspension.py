@@ -39,10 +39,10 @@ from __future__ import annotations
 import dataclasses
 import enum
 from collections.abc import Iterator, Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 from guideway.errors import GuidewayValueError, check_positive
-from guideway.models.topologies import MAX_DAMPING_RATIO, Topology, lookup
+from guideway.models.topologies import MAX_DAMPING_RATIO, Parameter, Topology, lookup
 
 __all__ = [
     "MAX_DAMPING_RATIO",
@@ -106,36 +106,7 @@ class Extra(Mapping[str, float]):
         return (Extra, (self._items,))
 
 
-def _model(value: object) -> tuple[SuspensionModel | str, Topology]:
-    topology = lookup(value)
-    name = topology.name
-    return (SuspensionModel(name) if name in SuspensionModel.__members__ else name), topology
-
-
-def _validate(obj: Any, fields: tuple[str, ...], own: Mapping[str, Any], check: Any) -> None:
-    """Set ``obj``'s model, fields and extra from its topology's checks: named fields the
-    model does not have must keep their default; extra names must be the model's."""
-    model, topology = _model(obj.model)
-    object.__setattr__(obj, "model", model)
-    extra = Extra(obj.extra)
-    for name in extra:
-        if name in fields or name not in own:
-            raise GuidewayValueError(
-                name, extra[name],
-                f"is not a parameter of Model {model}; its parameters: "
-                + ", ".join(own),
-            )  # fmt: skip
-    defaults = {f.name: f.default for f in dataclasses.fields(obj)}
-    for name in fields:
-        value = getattr(obj, name)
-        if name not in own and value != defaults[name]:
-            raise topology.absent(name, value)
-    checked = check(topology, {**{n: getattr(obj, n) for n in fields}, **extra})
-    for name, value in checked.items():
-        if name in fields:
-            object.__setattr__(obj, name, value)
-    object.__setattr__(obj, "extra", Extra({n: checked[n] for n in own if n not in fields}))
-
+_NO_EXTRA = Extra()
 
 _DESIGN_FIELDS = ("f_s_hz", "zeta_s", "zeta_a", "f_u_hz", "zeta_u", "mass_ratio")
 _ELEMENT_FIELDS = (
@@ -146,9 +117,85 @@ _ELEMENT_FIELDS = (
     "magnetic_stiffness",
     "magnetic_damping",
 )
+_DESIGN_SET, _ELEMENT_SET = frozenset(_DESIGN_FIELDS), frozenset(_ELEMENT_FIELDS)
 
 
-def _split(values: Mapping[str, Any], fields: tuple[str, ...]) -> dict[str, Any]:
+class _Plan(NamedTuple):
+    """What validating and reading an object of one class and topology needs (computed once):
+    the model's value, the named fields it lacks (with their defaults), its parameters that
+    are named fields and those carried in ``extra``."""
+
+    model: SuspensionModel | str
+    absent: tuple[tuple[str, Any], ...]
+    named: tuple[Parameter, ...]
+    further: dict[str, Parameter]
+
+
+_PLANS: dict[tuple[type, Topology], _Plan] = {}
+
+
+def _plan(cls: type, topology: Topology) -> _Plan:
+    plan = _PLANS.get((cls, topology))
+    if plan is None:
+        design = cls is SuspensionDesign
+        params = topology.design_parameters if design else topology.element_parameters
+        fields = _DESIGN_FIELDS if design else _ELEMENT_FIELDS
+        own = {p.name for p in params}
+        defaults = {f.name: f.default for f in dataclasses.fields(cls)}
+        name = topology.name
+        plan = _Plan(
+            SuspensionModel(name) if name in SuspensionModel.__members__ else name,
+            tuple((f, defaults[f]) for f in fields if f not in own),
+            tuple(p for p in params if p.name in fields),
+            {p.name: p for p in params if p.name not in fields},
+        )
+        _PLANS[(cls, topology)] = plan
+    return plan
+
+
+def _parameters(obj: Any, topology: Topology) -> dict[str, Any]:
+    plan = _plan(type(obj), topology)
+    values = {p.name: getattr(obj, p.name) for p in plan.named}
+    if plan.further:
+        values.update(obj.extra)
+    return values
+
+
+def _validate(obj: Any, fields: tuple[str, ...]) -> Topology:
+    """Set ``obj``'s model, fields and extra from its topology: named fields the model does
+    not have must keep their default, the others are checked by their kind; ``extra``
+    holds exactly the model's further parameters."""
+    topology = lookup(obj.model)
+    model, absent, named, further = _plan(type(obj), topology)
+    object.__setattr__(obj, "model", model)
+    for name, default in absent:
+        value = getattr(obj, name)
+        if value != default:
+            raise topology.absent(name, value)
+    for p in named:
+        object.__setattr__(obj, p.name, p.check(getattr(obj, p.name), topology.name))
+    given = obj.extra
+    if not given and not further:
+        object.__setattr__(obj, "extra", _NO_EXTRA)
+        return topology
+    if not isinstance(given, Mapping):
+        raise GuidewayValueError("extra", given, "must be a mapping of name -> value")
+    for name in given:
+        if name not in further:
+            raise GuidewayValueError(
+                name, given[name],
+                f"is not a parameter of Model {model}; its parameters: "
+                + ", ".join([*(p.name for p in named), *further]),
+            )  # fmt: skip
+    checked = {n: p.check(given.get(n, p.default), topology.name) for n, p in further.items()}
+    object.__setattr__(obj, "extra", Extra({n: v for n, v in checked.items() if v is not None}))
+    return topology
+
+
+def _split(values: Mapping[str, Any], fields: frozenset[str]) -> dict[str, Any]:
+    """Keyword arguments from a flat mapping: the named fields, the rest as ``extra``."""
+    if fields.issuperset(values):
+        return {k: v for k, v in values.items() if v is not None}
     named = {k: v for k, v in values.items() if k in fields and v is not None}
     return {**named, "extra": {k: v for k, v in values.items() if k not in fields}}
 
@@ -188,15 +235,16 @@ class SuspensionDesign:
     extra: Mapping[str, float] = dataclasses.field(default_factory=Extra)
 
     def __post_init__(self) -> None:
-        own = {p.name: p for p in lookup(self.model).design_parameters}
-        _validate(self, _DESIGN_FIELDS, own, Topology.check_design)
+        topology = _validate(self, _DESIGN_FIELDS)
+        if type(topology).check_design is not Topology.check_design:
+            topology.check_design(self.parameters())
 
     @classmethod
     def from_parameters(
         cls, model: SuspensionModel | str, values: Mapping[str, float | None]
     ) -> SuspensionDesign:
         """A design from a flat name -> value mapping (named fields and extra ones)."""
-        return cls(model=model, **_split(values, _DESIGN_FIELDS))
+        return cls(model=model, **_split(values, _DESIGN_SET))
 
     @property
     def topology(self) -> Topology:
@@ -205,9 +253,7 @@ class SuspensionDesign:
 
     def parameters(self) -> dict[str, float | None]:
         """Every design parameter of the model by name (named fields and extra)."""
-        own = self.topology.design_parameters
-        values = {n: getattr(self, n) for n in _DESIGN_FIELDS}
-        return {p.name: values[p.name] if p.name in values else self.extra[p.name] for p in own}
+        return _parameters(self, lookup(self.model))
 
     def sprung_mass_from_total(self, total_mass_kg: float) -> float:
         """The body mass ``m_s`` [kg] of a car of ``total_mass_kg`` (body + unsprung)."""
@@ -217,7 +263,8 @@ class SuspensionDesign:
     def to_physical(self, sprung_mass: float) -> Suspension:
         """Physical values for a body of ``sprung_mass`` [kg] carried by this suspension."""
         m_s = check_positive("sprung_mass", sprung_mass)
-        elements = self.topology.to_physical(self.parameters(), m_s)
+        topology = lookup(self.model)
+        elements = topology.to_physical(_parameters(self, topology), m_s)
         return Suspension.from_parameters(self.model, elements)
 
 
@@ -256,15 +303,16 @@ class Suspension:
     extra: Mapping[str, float] = dataclasses.field(default_factory=Extra)
 
     def __post_init__(self) -> None:
-        own = {p.name: p for p in lookup(self.model).element_parameters}
-        _validate(self, _ELEMENT_FIELDS, own, Topology.check_elements)
+        topology = _validate(self, _ELEMENT_FIELDS)
+        if type(topology).check_elements is not Topology.check_elements:
+            topology.check_elements(self.parameters())
 
     @classmethod
     def from_parameters(
         cls, model: SuspensionModel | str, values: Mapping[str, float]
     ) -> Suspension:
         """A suspension from a flat name -> SI value mapping (named fields and extra)."""
-        return cls(model=model, **_split(values, _ELEMENT_FIELDS))
+        return cls(model=model, **_split(values, _ELEMENT_SET))
 
     @property
     def topology(self) -> Topology:
@@ -279,20 +327,23 @@ class Suspension:
 
     def parameters(self) -> dict[str, float]:
         """Every element of the model by name (named fields and extra)."""
-        return {p.name: self.element(p.name) for p in self.topology.element_parameters}
+        return _parameters(self, lookup(self.model))
 
     @property
     def unsprung_mass(self) -> float:
         """Mass [kg] carried besides the body (Models II-IV: the magnet module)."""
-        return self.topology.unsprung_mass(self.parameters())
+        topology = lookup(self.model)
+        if type(topology).unsprung_mass is Topology.unsprung_mass:
+            return self.magnet_mass  # (the default, without building the mapping)
+        return topology.unsprung_mass(self.parameters())
 
     def share(self, n: int) -> Suspension:
         """One of ``n`` equal shares of this total (docs/models.md §3: every element / n)."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise GuidewayValueError("n_suspensions", n, "must be an integer >= 1")
-        return Suspension.from_parameters(
-            self.model, {k: v / n for k, v in self.parameters().items()}
-        )
+        named = {f: getattr(self, f) / n for f in _ELEMENT_FIELDS}
+        extra = {k: v / n for k, v in self.extra.items()}
+        return Suspension(model=self.model, **named, extra=extra)
 
     def to_design(self, sprung_mass: float) -> SuspensionDesign:
         """Frequencies and damping ratios for a body of ``sprung_mass`` [kg] (inverse of

@@ -28,7 +28,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Literal
 
@@ -99,16 +99,18 @@ class Parameter:
             if self.required:
                 raise GuidewayValueError(self.name, None, f"is required for Model {model}")
             return None
-        if self.kind == "positive":
-            return check_positive(self.name, value)
-        if self.kind == "nonnegative":
-            return check_nonnegative(self.name, value)
-        if self.kind == "ratio":
-            return check_in_range(self.name, value, 0.0, MAX_DAMPING_RATIO)
-        checked = check_in_range(self.name, value, 0.0, 1.0, low_open=True)
-        if checked >= 1.0:
+        checked = _CHECKS[self.kind](self.name, value)
+        if self.kind == "fraction" and checked >= 1.0:
             raise GuidewayValueError(self.name, value, "must be in (0, 1)")
         return checked
+
+
+_CHECKS = {
+    "positive": check_positive,
+    "nonnegative": check_nonnegative,
+    "ratio": lambda name, v: check_in_range(name, v, 0.0, MAX_DAMPING_RATIO),
+    "fraction": lambda name, v: check_in_range(name, v, 0.0, 1.0, low_open=True),
+}
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -239,19 +241,12 @@ class Topology(abc.ABC):
         """The elements :meth:`stamp` reads, in order."""
         return tuple(p.name for p in self.element_parameters)
 
-    def check(
-        self, values: Mapping[str, float | None], parameters: Iterable[Parameter]
-    ) -> dict[str, float | None]:
-        """``values`` checked by ``parameters`` (each by its kind)."""
-        return {p.name: p.check(values.get(p.name, p.default), self.name) for p in parameters}
+    def check_design(self, values: Mapping[str, float | None]) -> None:  # noqa: B027
+        """Rules across design parameters (raise ``GuidewayValueError``); each parameter's
+        own check (by its kind, required or not) is done before. None by default."""
 
-    def check_design(self, values: Mapping[str, float | None]) -> dict[str, float | None]:
-        """Cross-parameter rules of the design view beyond each parameter's own check."""
-        return self.check(values, self.design_parameters)
-
-    def check_elements(self, values: Mapping[str, float | None]) -> dict[str, float | None]:
-        """Cross-element rules of the physical view beyond each element's own check."""
-        return self.check(values, self.element_parameters)
+    def check_elements(self, values: Mapping[str, float]) -> None:  # noqa: B027
+        """Rules across physical elements, as :meth:`check_design`. None by default."""
 
     def absent(self, name: str, value: object) -> GuidewayValueError:
         """The error for a parameter this model does not have, given a value."""

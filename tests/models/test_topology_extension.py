@@ -125,8 +125,7 @@ def _two_suspension_car(design: gw.SuspensionDesign) -> gw.Car:
 
 
 def _rms(result):
-    rms = result.rms
-    return rms() if callable(rms) else rms
+    return result.rms  # the common solver contract: a property on every result
 
 
 def _close(a, b, rtol=1e-12):
@@ -223,7 +222,7 @@ def test_periodic_steady_state_with_an_inerter_equals_the_settled_time_domain_ru
     run = TimeDomainSolver().solve(
         car, profile=STEP, speed_m_per_s=SPEED, duration_s=settle + 4 * period_s
     )
-    td = run.rms(settle, settle + 4 * period_s)
+    td = run.rms_over(settle, settle + 4 * period_s)
     for name in ("acceleration", "gap"):
         np.testing.assert_allclose(td[name].values, periodic[name].values, rtol=2e-3)
 

@@ -516,11 +516,12 @@ class MagnetModule(Topology):
     def stamp(self, s: Stamp, nodes: MountNodes, e: Mapping[str, FloatArray]) -> None:
         module = nodes.dofs["module"]
         s.spring(nodes.body, module, e["secondary_stiffness"])
-        s.damper(nodes.body, module, e["secondary_damping"])
         s.point_mass(module, e["magnet_mass"])
         s.spring(module, nodes.guideway, e["magnetic_stiffness"])
+        # (the module's damping sums B_u + B_a before B_s, as the matrices always were)
         s.damper(module, nodes.guideway, e["magnetic_damping"])
         s.damper(module, INERTIAL, e["absolute_damping"])
+        s.damper(nodes.body, module, e["secondary_damping"])
 
 
 _BUILT_IN = ("I", "II", "III", "IV")

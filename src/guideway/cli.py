@@ -392,6 +392,12 @@ def run(scenario: Path, out_dir: Path | None, plots: bool | None) -> None:
     click.echo(f"Wrote {', '.join(str(p) for p in summary.written)}")
 
 
+def _mm(length_m: float) -> str:
+    """A length in millimetres to the micrometre, without a "-0.000" for a gap that an
+    event search left a rounding error below zero."""
+    return f"{round(length_m * 1000, 3) + 0.0:.3f} mm"
+
+
 def _echo_magnets(summary: object) -> None:
     """The magnet runs: per speed, car and suspension the gap statistics, and every
     touchdown event (the run stopped there)."""
@@ -400,8 +406,8 @@ def _echo_magnets(summary: object) -> None:
     for rec in frame.to_dict(orient="records"):
         click.echo(
             f"  magnets ({rec['type']}) at {rec['speed_m_per_s']:g} m/s, {rec['car']} "
-            f"{rec['suspension']}: nominal gap {rec['nominal_gap_m'] * 1000:.3f} mm, minimum "
-            f"{rec['min_gap_m'] * 1000:.3f} mm at x = {rec['position_m']:.4g} m, largest "
+            f"{rec['suspension']}: nominal gap {_mm(rec['nominal_gap_m'])}, minimum "
+            f"{_mm(rec['min_gap_m'])} at x = {rec['position_m']:.4g} m, largest "
             f"deviation {rec['gap_deviation_over_nominal_max']:.1%} of nominal; peak body "
             f"acceleration {rec['body_acc_peak_g']:.4f} g"
         )
@@ -412,7 +418,7 @@ def _echo_magnets(summary: object) -> None:
         at = f" at {rec['speed_m_per_s']:g} m/s" if "speed_m_per_s" in rec else ""
         click.echo(
             f"  TOUCHDOWN{at}: {rec['car']} {rec['suspension']} at t = {rec['time_s']:.4f} s, "
-            f"x = {rec['position_m']:.3f} m, gap {rec['gap_m'] * 1000:.3f} mm; that run "
+            f"x = {rec['position_m']:.3f} m, gap {_mm(rec['gap_m'])}; that run "
             "stopped there (events.csv)"
         )
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
+from pathlib import Path
 from typing import Any
 
 import pandas as pd
@@ -25,6 +26,10 @@ def _load(name: str) -> dict[str, Any]:
     return tomllib.loads((EXAMPLES / name).read_text(encoding="utf-8"))
 
 
+def summary_peak_acc_g(out: Path) -> float:
+    return float(pd.read_csv(out / "magnet_summary.csv")["body_acc_peak_g"].iloc[0])
+
+
 def test_touchdown_example_exits_0_prints_and_writes_the_event(tmp_path):
     out = tmp_path / "td"
     result = CliRunner().invoke(
@@ -38,9 +43,12 @@ def test_touchdown_example_exits_0_prints_and_writes_the_event(tmp_path):
     assert len(events) == 1
     ev = events.iloc[0]
     assert ev["event"] == "touchdown"
-    # the 30 mm step at the first pier (x = 25 m) puts the rail 20 mm past the magnet
-    assert ev["position_m"] == pytest.approx(25.0, abs=0.01)
-    assert ev["gap_m"] == pytest.approx(-0.02, abs=1e-4)
+    # the 4 mm step at the first pier (x = 25 m) leaves 6 mm: the gap closes dynamically
+    # after the pier (the controller saturates), not at the step itself
+    assert 25.5 < ev["position_m"] < 28.0
+    assert ev["gap_m"] == pytest.approx(0.0, abs=1e-6)
+    assert "gap 0.000 mm" in result.output  # no "-0.000"
+    assert summary_peak_acc_g(out) > 0.1
     summary = pd.read_csv(out / "magnet_summary.csv")
     assert bool(summary["touchdown"].iloc[0])
     assert summary["end_time_s"].iloc[0] < 0.4  # stopped, never continued

@@ -66,6 +66,7 @@ from scipy.integrate import solve_ivp
 from guideway.errors import GuidewayValueError, SolverError, check_finite, check_positive
 from guideway.models.beams import Guideway
 from guideway.models.magnets import EdsSuspension, EmsSuspension
+from guideway.models.profiles import GuidewayProfile
 
 __all__ = [
     "EVENT_COLUMNS",
@@ -282,7 +283,7 @@ def _eds_terms(s: EdsSuspension, model: str, speed: float) -> Terms:
     return {"nonlinear": nonlinear, "linearised": linearised}.get(model, equivalent)
 
 
-def _gradient(profile: Any, x: FloatArray) -> FloatArray:
+def _gradient(profile: GuidewayProfile, x: FloatArray) -> FloatArray:
     grad = getattr(profile, "gradient", None)
     if grad is not None:
         return np.asarray(grad(x), dtype=float) * np.ones_like(x)
@@ -297,7 +298,7 @@ class _TrainSystem:
     suspension (see :data:`Terms`)."""
 
     def __init__(
-        self, cars: Sequence[MagnetCar], profile: Any, guideway: Guideway | None,
+        self, cars: Sequence[MagnetCar], profile: GuidewayProfile | None, guideway: Guideway | None,
         speed: float, start_m: float, model: str,
     ) -> None:  # fmt: skip
         self.cars, self.profile, self.guideway = tuple(cars), profile, guideway
@@ -604,7 +605,7 @@ def _dataset(
 
 def simulate_magnet_train(
     cars: Sequence[MagnetCar],
-    profile: Any = None,
+    profile: GuidewayProfile | None = None,
     *,
     speed_m_per_s: float,
     duration_s: float | None = None,
@@ -658,7 +659,7 @@ def simulate_magnet_train(
 
 def simulate_ems_car(
     suspensions: Sequence[MagnetSuspension],
-    profile: Any,
+    profile: GuidewayProfile | None,
     *,
     speed_m_per_s: float,
     duration_s: float,

@@ -31,7 +31,7 @@ from guideway.files import (
     prepare_output_dir,
     safe_file_name,
 )
-from tests.conftest import REPO
+from tests.conftest import REPO, interruptible_child
 
 EXAMPLE = REPO / "examples" / "two_suspension_model_iv.toml"
 GUIDEWAY = [sys.executable, "-m", "guideway.cli"]
@@ -244,7 +244,8 @@ def big_measured(tmp_path_factory):
 def test_interrupted_run_leaves_only_complete_files(tmp_path, big_measured, signum, status, word):
     out = tmp_path / "out"
     proc = subprocess.Popen([*GUIDEWAY, "run", str(big_measured), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible_child)  # fmt: skip
     # wait for observed progress: the large history being written under its temporary name
     deadline = time.monotonic() + 300
     while proc.poll() is None and time.monotonic() < deadline:

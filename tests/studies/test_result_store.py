@@ -21,7 +21,7 @@ from guideway.cli import main
 from guideway.errors import StoreError
 from guideway.io.html_report import write_report
 from guideway.studies.sweeps import _SCHEMA, STORE_APPLICATION_ID, ResultStore
-from tests.conftest import REPO
+from tests.conftest import REPO, interruptible_child
 
 SWEEP = REPO / "examples" / "sweep_damping_speed.toml"
 GUIDEWAY = [sys.executable, "-m", "guideway.cli"]
@@ -288,7 +288,7 @@ def test_an_interrupted_sweep_says_what_is_committed(tmp_path, signum, status, p
     cmd = [*GUIDEWAY, "sweep", str(sweep), "--store", str(store), "-q",
            *(["--workers", "2"] if pool else ["--serial"])]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=interruptible_child)  # fmt: skip
     deadline = time.monotonic() + 300
     while proc.poll() is None and not _finished(store) and time.monotonic() < deadline:
         time.sleep(0.01)

@@ -36,8 +36,7 @@ import pandas as pd
 from guideway.io.sweep_cases import BATCHING, evaluate_case
 from guideway.studies.sweeps import Axis, Batching, ResultStore, SweepSpec, run_sweep
 
-BASE = """
-name = "bench"
+SUSPENSION = """
 [suspension]
 model = "IV"
 f_s_hz = 1.0
@@ -46,32 +45,36 @@ f_u_hz = 5.0
 zeta_u = 0.25
 zeta_a = 0.25
 mass_ratio = 0.25
-[vehicle]
+"""
+OPERATION = """
+[operation]
+speed_m_per_s = 125.0
+"""
+# the issue's pitch car: two suspensions with pads
+BASE = (
+    'name = "bench"\n'
+    + SUSPENSION
+    + """[vehicle]
 sprung_mass_kg = 40380.0
 suspension_positions_m = [10.0, -10.0]
 pitch_inertia_kg_m2 = 1453680.0
 pad_length_m = 3.75
-[operation]
-speed_m_per_s = 125.0
 """
-HEAVE = """
-name = "bench-heave"
-[suspension]
-model = "IV"
-f_s_hz = 1.0
-zeta_s = 0.25
-f_u_hz = 5.0
-zeta_u = 0.25
-zeta_a = 0.25
-mass_ratio = 0.25
-[vehicle]
+    + OPERATION
+)
+# a one-suspension (heave) car on random roughness: the closed-form batch path
+HEAVE = (
+    'name = "bench-heave"\n'
+    + SUSPENSION
+    + """[vehicle]
 sprung_mass_kg = 40380.0
 suspension_positions_m = [0.0]
-[operation]
-speed_m_per_s = 125.0
-[roughness]
+"""
+    + OPERATION
+    + """[roughness]
 coefficient_m = 6.1e-8
 """
+)
 
 
 def timed(

@@ -4,12 +4,16 @@ Always kept, in memory independent of the number of steps: the RMS (trapezoidal)
 peak ``|y|`` of every vehicle output over each requested time window, and the largest
 midspan deflection and sagging moment over the whole run. With ``keep_history`` the
 samples themselves too (memory then grows with the steps).
+
+Runs with nonlinear force elements (:mod:`guideway.solvers.coupled_nonlinear`) keep their
+state samples in a :class:`StateRecord`, whose :class:`TouchdownWatch` detects the first
+gap at or below its clearance: the record then says so and the run stops there.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -18,7 +22,10 @@ import xarray as xr
 from guideway.solvers.coupled_system import CoupledSystem, Samples
 from guideway.solvers.results import add_displacements, outputs_to_dataset
 
-__all__ = ["CoupledWindow", "RunAccumulator", "WindowStats"]
+__all__ = [
+    "CoupledWindow", "RunAccumulator", "StateRecord", "TouchdownEvent", "TouchdownWatch",
+    "WindowStats",
+]  # fmt: skip
 
 FloatArray = npt.NDArray[np.floating[Any]]
 
@@ -155,3 +162,79 @@ class RunAccumulator:
         history["moment"] = (("time", "midspan"), moment, {"units": "N m", "sign": "sagging"})
         history = history.assign_coords(midspan_x_m=("midspan", system.midspans_m))
         return add_displacements(history, system.model, disp)
+
+
+class TouchdownEvent(NamedTuple):
+    """A touchdown: when [s], which contact (element index), the gap then [m] (the
+    clearance at a crossing within a step; the gap just after a jump of the guideway at a
+    jump) and the sample it was detected at."""
+
+    time_s: float
+    contact: int
+    gap_m: float
+    sample: int
+
+
+class TouchdownWatch:
+    """Watches the gaps of samples added in time order for the first at or below the
+    contacts' ``clearances_m``: the crossing time is interpolated linearly between the last
+    sample above and the first at or below (the same time when a jump of the guideway
+    closes the gap between a kink's left and right limits)."""
+
+    def __init__(self, clearances_m: FloatArray) -> None:
+        self.clearances_m = np.asarray(clearances_m, dtype=float)
+        self.event: TouchdownEvent | None = None
+        self._prev: tuple[float, FloatArray] | None = None
+        self._count = 0
+
+    def check(self, t: float, gaps_m: FloatArray) -> TouchdownEvent | None:
+        """The event if the sample at ``t`` (gaps ``gaps_m`` [m]) touches down (the first
+        one; later samples are not looked at)."""
+        if self.event is not None:
+            return self.event
+        margin = np.asarray(gaps_m, dtype=float) - self.clearances_m
+        sample, self._count = self._count, self._count + 1
+        down = np.flatnonzero(margin <= 0.0)
+        if down.size == 0:
+            self._prev = (t, margin)
+            return None
+        times = np.full(down.size, t)
+        if self._prev is not None and t > self._prev[0]:
+            t0, m0 = self._prev[0], self._prev[1][down]
+            times = t0 + (t - t0) * m0 / (m0 - margin[down])
+        first = int(np.argmin(times))
+        k = int(down[first])
+        jump = self._prev is None or t <= self._prev[0]
+        gap = float(gaps_m[k]) if jump else float(self.clearances_m[k])
+        self.event = TouchdownEvent(float(times[first]), k, gap, sample)
+        return self.event
+
+
+class StateRecord:
+    """The samples of a nonlinear coupled run kept for its histories: time, displacements,
+    velocities and internal states (those flagged ``keep``, and always the touchdown's),
+    with the :class:`TouchdownWatch` of the contacts' ``clearances_m``."""
+
+    def __init__(self, clearances_m: FloatArray) -> None:
+        self.watch = TouchdownWatch(clearances_m)
+        self._rows: list[tuple[float, FloatArray, FloatArray, FloatArray]] = []
+
+    def add(
+        self, t: float, d: FloatArray, v: FloatArray, e: FloatArray, gaps_m: FloatArray,
+        keep: bool, t_sample: float | None = None,
+    ) -> bool:  # fmt: skip
+        """Add the sample at ``t`` (kept at ``t_sample``, default ``t``: a kink's right
+        limit is kept just after it); False when it touched down (the run stops there)."""
+        event = self.watch.check(t, gaps_m)
+        if keep or event is not None:
+            self._rows.append((t if t_sample is None else t_sample, d.copy(), v.copy(), e.copy()))
+        return event is None
+
+    @property
+    def touchdown(self) -> TouchdownEvent | None:
+        return self.watch.event
+
+    def arrays(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Times ``(T,)``, displacements, velocities ``(T, n)`` and states ``(T, states)``."""
+        t, d, v, e = zip(*self._rows, strict=True)
+        return np.array(t), np.array(d), np.array(v), np.array(e)

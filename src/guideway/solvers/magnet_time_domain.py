@@ -20,12 +20,18 @@ slopes, modal masses ``rho L_b``, damping ratios; precamber; deflection positive
 
 where ``F_k`` is the whole magnet force (weight plus its dynamic part) of suspension ``k``
 at a point, pushing the beam down (EMS: the rail is pulled down by the magnet under it;
-EDS: the levitation pushes the guideway down). The coupled solver's generalised-alpha
-stepper is not reused: it integrates a *linear* time-varying system, and the magnet
-forces are nonlinear and the coil's current loop stiff. The gap rate includes the
-convective term, ``dz_g/dt = v (z_irr' + z_pre') - Phi eta' - v Phi' eta``.
+EDS: the levitation pushes the guideway down). The gap rate includes the convective term,
+``dz_g/dt = v (z_irr' + z_pre') - Phi eta' - v Phi' eta``.
 
-Integration: :func:`scipy.integrate.solve_ivp` with the implicit ``Radau`` method (the
+Two integrators (``solver``): ``"coupled"`` runs the magnets as nonlinear force terms of
+the coupled solver (:class:`MagnetForce`, :mod:`guideway.solvers.coupled_nonlinear`: its
+generalised-alpha step made implicit in them, the magnet states by the same rule, fixed
+step :func:`coupled_time_step`, touchdown detected in the run's record); ``"radau"`` below
+is the independent reference. ``"auto"`` (default): coupled on a flexible guideway, Radau
+on a rigid one (whose adaptive steps and root-found touchdown times the rigid results were
+computed with).
+
+Radau integration: :func:`scipy.integrate.solve_ivp` with the implicit ``Radau`` method (the
 current loop makes the system stiff: its pole is at ``-2 pi f_c``), ``rtol = 1e-7``, a
 maximum step of five output steps (or ``5 / f_c``), a terminal event on
 ``gap - touchdown_clearance`` of every suspension, and the Jacobian by central differences
@@ -67,18 +73,29 @@ from guideway.errors import GuidewayValueError, SolverError, check_finite, check
 from guideway.models.beams import Guideway
 from guideway.models.magnets import EdsSuspension, EmsSuspension
 from guideway.models.profiles import GuidewayProfile
+from guideway.solvers.coupled import _WithPrecamber as WithPrecamber
+from guideway.solvers.coupled import default_time_step
+from guideway.solvers.coupled_nonlinear import ContactOperators, NonlinearSystem, run_nonlinear
+from guideway.solvers.coupled_record import StateRecord
+from guideway.solvers.coupled_stepper import input_breaks
 
 __all__ = [
     "EVENT_COLUMNS",
     "MAGNET_MODELS",
+    "MAGNET_SOLVERS",
     "MagnetCar",
+    "MagnetForce",
     "MagnetRun",
+    "coupled_time_step",
     "simulate_ems_car",
     "simulate_magnet_train",
 ]
 
 #: The magnet descriptions a run can use (see the module docstring).
 MAGNET_MODELS = ("nonlinear", "linearised", "equivalent", "model_iv")
+
+#: The integrators of a run (:func:`simulate_magnet_train`'s ``solver``).
+MAGNET_SOLVERS = ("auto", "coupled", "radau")
 
 #: Columns of the touchdown event table.
 EVENT_COLUMNS = ("time_s", "position_m", "car", "suspension", "event", "gap_m")
@@ -457,6 +474,101 @@ class _TrainSystem:
         return np.concatenate([np.full(2 * self.nq, 1e-7), np.ravel(e_scale)])
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class MagnetForce:
+    """One magnet suspension's :data:`Terms` as a
+    :class:`~guideway.solvers.coupled_nonlinear.NonlinearForce` of the coupled solver: the
+    force on the magnet module (minus its static value), the whole force ``W + f`` on the
+    guideway and the two magnet states' rates."""
+
+    terms: Terms
+    weight_n: float
+    touchdown_clearance_m: float
+    state_scales: FloatArray
+    n_states: int = 2
+
+    def evaluate(self, x: FloatArray) -> FloatArray:
+        _, f, de0, de1, _, _ = self.terms(x[0], x[1], x[4], x[5], x[2], x[3])
+        return np.array([f, self.weight_n + f, de0, de1])
+
+    def gap_m(self, x: FloatArray) -> float:
+        return float(self.terms(x[0], x[1], x[4], x[5], x[2], x[3])[0])
+
+
+def _linear_part(system: _TrainSystem) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Mass, damping and stiffness of ``q = [body dofs, module heaves, beam modes]``
+    without the magnets: the secondary springs and dampers, the beams' modal terms."""
+    nb, n, nq = system.nb, system.n, system.nq
+    mats = [np.zeros((nq, nq)) for _ in range(3)]
+    mats[0][np.diag_indices(nq)] = np.concatenate(
+        [system.body_mass, system.m_u, system.beam_mass if system.nbm else np.zeros(0)]
+    )
+    for mat, coef, beam in ((mats[1], system.b_s, "beam_c"), (mats[2], system.k_s, "beam_k")):
+        a = system.attach
+        mat[:nb, :nb] = a.T @ (coef[:, None] * a)
+        mat[:nb, nb : nb + n] = -a.T * coef[None, :]
+        mat[nb : nb + n, :nb] = -coef[:, None] * a
+        mat[nb : nb + n, nb : nb + n] = np.diag(coef)
+        if system.nbm:
+            mat[nb + n :, nb + n :] = np.diag(getattr(system, beam))
+    return mats[0], mats[1], mats[2]
+
+
+def _contacts(system: _TrainSystem, t: float) -> ContactOperators:
+    zero = np.zeros(system.nbm)
+    z, zd, _ = system.guideway_inputs(t, zero, zero)
+    if not system.nbm:
+        return ContactOperators(np.zeros((0, system.n)), np.zeros((0, system.n)), z, zd)
+    shape, slope = system.shapes(t)
+    return ContactOperators(shape, slope, z, zd)
+
+
+def _nonlinear_system(system: _TrainSystem) -> NonlinearSystem:
+    """The train's magnets as nonlinear force terms of the coupled solver."""
+    mass, damping, stiffness = _linear_part(system)
+    scales = system.jacobian_scales()[2 * system.nq :].reshape(system.n, 2)
+    elements = [
+        MagnetForce(term, float(w), float(c), scales[k])
+        for k, (term, w, c) in enumerate(zip(system.terms, system.weight, system.clearance,
+                                             strict=True))
+    ]  # fmt: skip
+    return NonlinearSystem(
+        mass=mass, damping=damping, stiffness=stiffness, n_beam=system.nbm, elements=elements,
+        dofs=system.nb + np.arange(system.n), contacts=lambda t: _contacts(system, t),
+        speed_m_per_s=system.speed,
+    )  # fmt: skip
+
+
+def coupled_time_step(system: _TrainSystem, speed: float) -> float:
+    """The default step of a coupled magnet run [s]: :func:`~guideway.solvers.coupled.
+    default_time_step` of the train with its magnets' equivalent stiffness (EMS: Model IV
+    ``K_u``; EDS: ``K`` at the speed) and of the beams, and at most ``1 / (2 pi f_c)`` of
+    the fastest EMS current loop (stable at any step; this keeps it accurate)."""
+    mass, _, stiffness = _linear_part(system)
+    nv = system.nb + system.n
+    k_mag = [
+        s.equivalent_suspension().magnetic_stiffness if isinstance(s, EmsSuspension)
+        else s.linearise(speed).stiffness_n_per_m
+        for s in system.sus
+    ]  # fmt: skip
+    k_v = stiffness[:nv, :nv] + np.diag(np.concatenate([np.zeros(system.nb), k_mag]))
+    omega2 = np.linalg.eigvals(np.linalg.solve(mass[:nv, :nv], k_v)).real
+    f_vehicle = float(np.sqrt(max(float(omega2.max()), 1e-12))) / (2 * np.pi)
+    dt = 1.0 / (40.0 * f_vehicle)
+    bandwidths = [s.controller.current_bandwidth_hz for s in system.sus
+                  if isinstance(s, EmsSuspension)]  # fmt: skip
+    if bandwidths:
+        dt = min(dt, 1.0 / (2 * np.pi * max(bandwidths)))
+    if system.guideway is None:
+        return dt
+    hz = system.modes.omega / (2 * np.pi)
+    return min(dt, default_time_step(
+        f_vehicle_hz=f_vehicle, f_beam2_hz=float(hz[min(1, hz.size - 1)]),
+        f_beam_max_hz=float(hz[-1]), damped_to_guideway=True,
+        span_crossing_s=system.guideway.beam.span.span_length_m / speed,
+    ))  # fmt: skip
+
+
 def _fd_jacobian(system: _TrainSystem, t: float, y: FloatArray) -> FloatArray:
     """Central-difference Jacobian of the right-hand side."""
     scales = system.jacobian_scales()
@@ -499,21 +611,69 @@ def _integrate(system: _TrainSystem, t_end: float, dt_out: float, max_step_s: fl
     return sol
 
 
+def _breaks(system: _TrainSystem, t_end: float) -> FloatArray:
+    """Kinks of the magnets' inputs in ``(0, t_end)`` [s]: profile breakpoints and jumps,
+    and on a flexible guideway beam ends and piers (precamber)."""
+    x_rel, v, x0 = system.x_rel, system.speed, system.start_m
+    if system.guideway is not None:
+        profile = WithPrecamber(system.guideway, system.profile)
+        breaks = input_breaks(profile, system.guideway, x_rel, np.zeros(x_rel.size), x0, v, t_end)
+        return np.asarray(breaks, dtype=np.float64)
+    finder = getattr(system.profile, "breakpoints_m", None)
+    if not callable(finder):
+        return np.zeros(0)
+    where = np.asarray(finder(x0 + float(x_rel.min()), x0 + v * t_end + float(x_rel.max())))
+    times = ((where[:, None] - x0 - x_rel[None, :]) / v).ravel()
+    return np.unique(times[(times > 0.0) & (times < t_end)])
+
+
+def _run_coupled(
+    system: _TrainSystem, t_end: float, dt_out: float, time_step_s: float | None,
+    spectral_radius: float,
+) -> tuple[StateRecord, float]:  # fmt: skip
+    """The run by the coupled solver's nonlinear stepper: the record and the step [s]
+    (``time_step_s``, or :func:`coupled_time_step`, made a divisor of ``dt_out``)."""
+    dt = time_step_s if time_step_s is not None else coupled_time_step(system, system.speed)
+    keep = max(1, int(np.ceil(dt_out / dt - 1e-9)))
+    dt = dt_out / keep
+    y0 = system.initial_state()
+    nq = system.nq
+    record = run_nonlinear(
+        _nonlinear_system(system), y0[:nq], y0[nq : 2 * nq], y0[2 * nq :], duration_s=t_end,
+        time_step_s=dt, breaks_s=_breaks(system, t_end), keep_every=keep,
+        spectral_radius=spectral_radius,
+    )  # fmt: skip
+    return record, dt
+
+
+def _event_row(system: _TrainSystem, k: int, t_hit: float, gap: float) -> dict[str, Any]:
+    car = system.cars[int(system.owner[k])]
+    j = k - int(np.flatnonzero(system.owner == system.owner[k])[0])
+    return {"time_s": t_hit, "position_m": float(system.positions(t_hit)[k]), "car": car.name,
+            "suspension": f"s{j + 1}", "event": "touchdown", "gap_m": gap}  # fmt: skip
+
+
+def _coupled_events(
+    system: _TrainSystem, record: StateRecord
+) -> tuple[pd.DataFrame, FloatArray, FloatArray]:
+    """The touchdown event (if any) and the kept samples ``(times, [q, q', e] columns)``."""
+    times, d, v, e = record.arrays()
+    hit = record.touchdown
+    rows = [] if hit is None else [_event_row(system, hit.contact, hit.time_s, hit.gap_m)]
+    ys = np.asarray(np.hstack([d, v, e]).T, dtype=np.float64)
+    events = pd.DataFrame(rows, columns=list(EVENT_COLUMNS))
+    return events, np.asarray(times, dtype=np.float64), ys
+
+
 def _events(system: _TrainSystem, sol: Any) -> tuple[pd.DataFrame, FloatArray, FloatArray]:
     """The touchdown events and the samples with the touchdown appended (if any)."""
     rows = []
     for k, te in enumerate(sol.t_events):
-        car = system.cars[int(system.owner[k])]
-        j = k - int(np.flatnonzero(system.owner == system.owner[k])[0])
         for t_hit, y_hit in zip(te, sol.y_events[k], strict=True):
-            rows.append({
-                "time_s": float(t_hit),
-                "position_m": float(system.positions(float(t_hit))[k]),
-                "car": car.name, "suspension": f"s{j + 1}", "event": "touchdown",
-                # at a jump of the profile (a step) the gap is the one just after it
-                "gap_m": float(min(system.gaps(float(t_hit), y_hit)[k],
-                                   system.gaps(float(t_hit) + _AFTER_S, y_hit)[k])),
-            })  # fmt: skip
+            # at a jump of the profile (a step) the gap is the one just after it
+            gap = min(system.gaps(float(t_hit), y_hit)[k],
+                      system.gaps(float(t_hit) + _AFTER_S, y_hit)[k])  # fmt: skip
+            rows.append(_event_row(system, k, float(t_hit), float(gap)))
     events = pd.DataFrame(rows, columns=list(EVENT_COLUMNS))
     times, ys = sol.t, sol.y
     if sol.status == 1:  # the last sample is the touchdown itself (just after a jump)
@@ -603,6 +763,15 @@ def _dataset(
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def _check_choices(model: str, solver: str, time_step_s: float | None) -> None:
+    if model not in MAGNET_MODELS:
+        raise GuidewayValueError("model", model, f"must be one of {', '.join(MAGNET_MODELS)}")
+    if solver not in MAGNET_SOLVERS:
+        raise GuidewayValueError("solver", solver, f"must be one of {', '.join(MAGNET_SOLVERS)}")
+    if time_step_s is not None:
+        check_positive("time_step_s", time_step_s)
+
+
 def simulate_magnet_train(
     cars: Sequence[MagnetCar],
     profile: GuidewayProfile | None = None,
@@ -614,6 +783,8 @@ def simulate_magnet_train(
     output_step_s: float = 1e-3,
     max_step_s: float | None = None,
     model: str = "nonlinear",
+    solver: str = "auto",
+    time_step_s: float | None = None,
 ) -> MagnetRun:
     """Run a train of :class:`MagnetCar` s over ``profile`` (None: none) on a rigid
     guideway, or on the flexible ``guideway`` (see the module docstring).
@@ -621,10 +792,13 @@ def simulate_magnet_train(
     ``start_position_m`` is the train origin at ``t = 0`` (default 0 on a rigid guideway;
     on a flexible one, 1 m before the first suspension reaches the first beam).
     ``duration_s`` is required on a rigid guideway; on a flexible one it defaults to the
-    time until the last suspension has left the last beam.
+    time until the last suspension has left the last beam. ``solver``: ``"coupled"`` (the
+    magnets as nonlinear force terms of the coupled solver, fixed step ``time_step_s``,
+    default :func:`coupled_time_step`), ``"radau"`` (scipy's Radau, ``max_step_s``, the
+    independent reference) or ``"auto"``: coupled on a flexible guideway, Radau on a rigid
+    one (see the module docstring).
     """
-    if model not in MAGNET_MODELS:
-        raise GuidewayValueError("model", model, f"must be one of {', '.join(MAGNET_MODELS)}")
+    _check_choices(model, solver, time_step_s)
     cars = tuple(cars)
     if not cars or not all(isinstance(c, MagnetCar) for c in cars):
         raise GuidewayValueError("cars", cars, "must be one or more MagnetCar")
@@ -650,10 +824,27 @@ def simulate_magnet_train(
     t_end = check_positive("duration_s", duration_s)
     kind = "equivalent" if model == "model_iv" else model
     system = _TrainSystem(cars, profile, guideway, v, start, kind)
-    sol = _integrate(system, t_end, dt_out, max_step_s)
-    events, times, ys = _events(system, sol)
-    touchdown = sol.status == 1
+    coupled = solver == "coupled" or (solver == "auto" and guideway is not None)
+    return _solve(system, model, t_end, dt_out, max_step_s if not coupled else None,
+                  time_step_s, coupled)  # fmt: skip
+
+
+def _solve(
+    system: _TrainSystem, model: str, t_end: float, dt_out: float, max_step_s: float | None,
+    time_step_s: float | None, coupled: bool,
+) -> MagnetRun:  # fmt: skip
+    """The run by the coupled solver (``coupled``) or by Radau, as a :class:`MagnetRun`."""
+    attrs: dict[str, Any]
+    if not coupled:
+        sol = _integrate(system, t_end, dt_out, max_step_s)
+        events, times, ys = _events(system, sol)
+        touchdown, attrs = sol.status == 1, {"solver": "radau"}
+    else:
+        record, dt = _run_coupled(system, t_end, dt_out, time_step_s, 0.8)
+        events, times, ys = _coupled_events(system, record)
+        touchdown, attrs = record.touchdown is not None, {"solver": "coupled", "time_step_s": dt}
     ds = _dataset(system, times, ys, model, t_end, touchdown)
+    ds.attrs.update(attrs)
     return MagnetRun(result=ds, events=events, touchdown=touchdown)
 
 

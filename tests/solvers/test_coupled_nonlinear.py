@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from guideway.errors import GuidewayValueError
 from guideway.models.beams import ContinuousBeam, Guideway, Span
 from guideway.models.magnets import GRAVITY_M_S2, EmsMagnet, EmsSuspension
 from guideway.models.parameter_sets import nmi92_flex_design
-from guideway.models.span_profiles import CamberProfile, StepProfile
+from guideway.models.span_profiles import CamberProfile, HarmonicProfile, StepProfile
 from guideway.models.suspension import SuspensionDesign, SuspensionModel
 from guideway.models.vehicle import Car, SuspensionMount
 from guideway.solvers.coupled import CoupledSolver
@@ -78,15 +79,16 @@ def ems_car(**kw: float) -> MagnetCar:
                      pitch_inertia_kg_m2=0.75 * 1_453_680.0)  # fmt: skip
 
 
-def _peaks(result: object) -> dict[str, float]:
-    ds = result  # an xarray Dataset
-    gap = ds["gap_m"] - ds["nominal_gap_m"]  # type: ignore[index]
-    current = ds["current_a"] - ds["current_a"].isel(time=0)  # type: ignore[index]
-    return {
+def _peaks(ds: xr.Dataset, flexible: bool = True) -> dict[str, float]:
+    gap = ds["gap_m"] - ds["nominal_gap_m"]
+    current = ds["current_a"] - ds["current_a"].isel(time=0)
+    peaks = {
         "gap": float(abs(gap).max()), "current": float(abs(current).max()),
-        "acceleration": float(abs(ds["body_acceleration_m_s2"]).max()),  # type: ignore[index]
-        "deflection": float(ds["deflection_m"].max()),  # type: ignore[index]
+        "acceleration": float(abs(ds["body_acceleration_m_s2"]).max()),
     }  # fmt: skip
+    if flexible:
+        peaks["deflection"] = float(ds["deflection_m"].max())
+    return peaks
 
 
 def test_nonlinear_ems_car_on_spans_agrees_with_the_radau_reference() -> None:
@@ -194,3 +196,26 @@ def test_magnet_force_is_a_nonlinear_force_and_bad_solver_input_is_refused() -> 
     with pytest.raises(GuidewayValueError, match="time_step_s"):
         simulate_magnet_train([ems_car()], None, speed_m_per_s=SPEED, guideway=guideway,
                               time_step_s=-1e-4)  # fmt: skip
+
+
+def test_rigid_guideway_runs_through_the_coupled_path_too() -> None:
+    """No beam modes: the coupled path on a rigid guideway (solver="coupled") matches Radau
+    on a harmonic (peaks within 1e-3) and finds the touchdown of the ems_touchdown example
+    (a 4 mm pier step, 400 V) within two steps of Radau's."""
+    s = EmsSuspension.from_design(nmi92_flex_design("IV", 3.5), sprung_mass_kg=0.75 * MASS,
+                                  magnet=MAGNET, nominal_gap_m=0.01, voltage_limit_v=400.0)  # fmt: skip
+    cars = [MagnetCar(suspensions=(s,))]
+    wave = HarmonicProfile(amplitude_m=0.001, wavelength_m=25.0)
+    kw = {"speed_m_per_s": SPEED, "duration_s": 0.5}
+    runs = [simulate_magnet_train(cars, wave, solver=x, **kw).result for x in ("radau", "coupled")]
+    for key, ref in _peaks(runs[0], flexible=False).items():
+        assert abs(_peaks(runs[1], flexible=False)[key] - ref) <= 1e-3 * ref, key
+    step = StepProfile(span_length_m=25.0, step_height_m=0.004)
+    kw = {"speed_m_per_s": SPEED, "duration_s": 0.4}
+    radau = simulate_magnet_train(cars, step, **kw)  # auto on a rigid guideway: Radau
+    coupled = simulate_magnet_train(cars, step, solver="coupled", **kw)
+    assert radau.result.attrs["solver"] == "radau"
+    assert radau.touchdown
+    assert coupled.touchdown
+    dt = coupled.result.attrs["time_step_s"]
+    assert abs(coupled.events["time_s"].iloc[0] - radau.events["time_s"].iloc[0]) <= 2 * dt

@@ -42,6 +42,7 @@ linear stepper (:func:`~guideway.solvers.coupled_stepper.input_breaks`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
@@ -151,15 +152,22 @@ class NonlinearSystem:
     def n_vehicle(self) -> int:
         return self.n - self.n_beam
 
-    @property
+    @functools.cached_property
     def state_slices(self) -> list[slice]:
         """Where each element's states are in the state vector ``e``."""
         bounds = np.cumsum([0, *(el.n_states for el in self.elements)])
         return [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
 
-    @property
+    @functools.cached_property
     def n_states(self) -> int:
         return int(sum(el.n_states for el in self.elements))
+
+    @functools.cached_property
+    def state_sizes(self) -> FloatArray:
+        """The states' natural sizes (``1e5 state_scales``) ``(states,)``."""
+        if not self.elements:
+            return np.zeros(0)
+        return 1e5 * np.concatenate([el.state_scales for el in self.elements])
 
     def element_inputs(
         self, d: FloatArray, v: FloatArray, e: FloatArray, ops: ContactOperators
@@ -367,8 +375,7 @@ def _scale(system: NonlinearSystem, x: FloatArray) -> FloatArray:
     n = system.n
     out = np.empty(x.size)
     out[:n] = max(float(np.max(np.abs(x[:n]), initial=0.0)), 1e-3)
-    if system.n_states:
-        out[n:] = 1e5 * np.concatenate([el.state_scales for el in system.elements])
+    out[n:] = system.state_sizes
     return out
 
 

@@ -1,15 +1,17 @@
-"""Benchmark: periodic steady state on span-periodic guideways, three ways, one run.
+"""Benchmark: periodic steady state on span-periodic guideways, four ways, one run.
 
 For each case (the study's two- and six-suspension cars on 1 cm span steps, 1e-3 pier
 slopes and 1 cm camber at 125 m/s) this times
 
-* ``PeriodicSteadyStateSolver`` (converged harmonic sum),
+* ``PeriodicSteadyStateSolver()`` (``method="auto"``: the exact per-piece solution of
+  ``guideway.solvers.periodic_exact`` for these profiles),
+* ``PeriodicSteadyStateSolver(method="harmonic")`` (converged harmonic sum),
 * ``TimeDomainSolver`` (exact first-order-hold integration, 30 periods, RMS over the last),
 * ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-8, ``max_step`` = period/400 so that steps are
   not jumped over) on the same equations, RMS over the last of 30 periods,
 
-and prints the times, the speed ratios and the largest relative RMS difference to the
-periodic solver.
+and prints the times, the speed ratios against the exact solution and the largest relative
+RMS difference of each to it (harmonic sum: <= 1e-6 checked; the time integrations: 0.5 %).
 
 Run: ``python benchmarks/bench_periodic.py``
 """
@@ -75,8 +77,12 @@ def main() -> None:
             zeta_u=0.25, zeta_a=0.25, mass_ratio=0.25,
         ),
     }  # fmt: skip
-    print(f"{'case':34s} {'periodic':>10s} {'time-dom.':>10s} {'solve_ivp':>10s}"
-          f" {'td/per':>8s} {'ivp/per':>8s} {'max rel diff td, ivp':>22s}")  # fmt: skip
+    heads = " ".join(f"{h:>10s}" for h in ("exact", "harmonic", "time-dom.", "solve_ivp"))
+    ratios = " ".join(f"{h:>8s}" for h in ("harm/ex", "td/ex", "ivp/ex"))
+    print(f"{'case':34s} {heads} {ratios} {'rel diff harm, td, ivp':>29s}")
+    totals = np.zeros(2)
+    warm = NMI92_GEOMETRIES[2].car(designs["Model II"])  # first-call imports, not timed
+    PeriodicSteadyStateSolver().solve(warm, profile=STUDY_PROFILES["step"], speed_m_per_s=V)
     for n in (2, 6):
         for dname, design in designs.items():
             car = NMI92_GEOMETRIES[n].car(design)
@@ -87,6 +93,14 @@ def main() -> None:
                 per = PeriodicSteadyStateSolver().solve(car, profile=profile, speed_m_per_s=V)
                 t_per = time.perf_counter() - t0
                 ref = np.concatenate([per.rms[q].values for q in ("acceleration", "gap")])
+
+                t0 = time.perf_counter()
+                har = PeriodicSteadyStateSolver(method="harmonic").solve(
+                    car, profile=profile, speed_m_per_s=V
+                )
+                t_har = time.perf_counter() - t0
+                harm = np.concatenate([har.rms[q].values for q in ("acceleration", "gap")])
+                totals += (t_per, t_har)
 
                 t0 = time.perf_counter()
                 run = TimeDomainSolver(time_step_s=period / 400).solve(
@@ -102,16 +116,23 @@ def main() -> None:
                 idx = [i for i, o in enumerate(model.outputs) if o.quantity == "acceleration"]
                 idx += [i for i, o in enumerate(model.outputs) if o.quantity == "gap"]
                 ivp = ivp_all[idx]
+                err_har = np.max(np.abs(harm / ref - 1))
                 err_td = np.max(np.abs(td / ref - 1))
                 err_ivp = np.max(np.abs(ivp / ref - 1))
                 label = f"{n} susp., {dname}, {pname}"
-                times = f"{t_per * 1e3:8.1f}ms {t_td * 1e3:8.1f}ms {t_ivp * 1e3:8.1f}ms"
-                ratios = f"{t_td / t_per:8.1f} {t_ivp / t_per:8.1f}"
-                print(f"{label:34s} {times} {ratios} {err_td:10.1e} {err_ivp:10.1e}")
+                times = (f"{t_per * 1e3:8.1f}ms {t_har * 1e3:8.1f}ms {t_td * 1e3:8.1f}ms"
+                         f" {t_ivp * 1e3:8.1f}ms")  # fmt: skip
+                ratios = f"{t_har / t_per:8.1f} {t_td / t_per:8.1f} {t_ivp / t_per:8.1f}"
+                errors = f"{err_har:9.1e} {err_td:9.1e} {err_ivp:9.1e}"
+                print(f"{label:34s} {times} {ratios} {errors}")
+                if err_har > 1e-6:
+                    raise SystemExit(f"{label}: exact and harmonic sum disagree by {err_har:.1e}")
                 if max(err_td, err_ivp) > 5e-3:
                     raise SystemExit(f"{label}: solvers disagree by more than 0.5 %")
                 if args.quick:
                     return
+    print(f"all cases: exact {totals[0] * 1e3:.1f} ms, harmonic sum {totals[1] * 1e3:.1f} ms: "
+          f"{totals[1] / totals[0]:.1f}x")  # fmt: skip
 
 
 if __name__ == "__main__":

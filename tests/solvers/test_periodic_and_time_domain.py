@@ -8,6 +8,7 @@ steady amplitude ``|H(j w)|``) are checked to 1e-4 / 1e-3.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -54,21 +55,23 @@ def test_periodic_and_time_domain_reach_the_same_steady_state(profile, design, n
 
 def test_harmonic_sum_converges_and_refuses_to_stop_early():
     car = NMI92_GEOMETRIES[2].car(MODEL_I)
-    loose = PeriodicSteadyStateSolver(rtol=1e-3).solve(car, profile=StepProfile(), speed_m_per_s=V)
-    tight = PeriodicSteadyStateSolver(rtol=1e-9).solve(car, profile=StepProfile(), speed_m_per_s=V)
+    harmonic = functools.partial(PeriodicSteadyStateSolver, method="harmonic")
+    loose = harmonic(rtol=1e-3).solve(car, profile=StepProfile(), speed_m_per_s=V)
+    tight = harmonic(rtol=1e-9).solve(car, profile=StepProfile(), speed_m_per_s=V)
     assert tight.n_harmonics > loose.n_harmonics
     np.testing.assert_allclose(loose.rms.acceleration, tight.rms.acceleration, rtol=2e-3)
     with pytest.raises(SolverError, match="not converged"):
-        PeriodicSteadyStateSolver(rtol=1e-12, max_harmonics=512).solve(
-            car, profile=StepProfile(), speed_m_per_s=V
-        )
+        harmonic(rtol=1e-12, max_harmonics=512).solve(car, profile=StepProfile(), speed_m_per_s=V)
 
 
 def test_impulse_is_excluded_from_acceleration_only():
     car = NMI92_GEOMETRIES[2].car(MODEL_I)
-    kept = PeriodicSteadyStateSolver(exclude_impulse=False, max_harmonics=4096, rtol=1e-2)
-    with pytest.raises(SolverError):  # with the Dirac the acceleration RMS does not exist
-        kept.solve(car, profile=StepProfile(), speed_m_per_s=V)
+    for method in ("harmonic", "exact"):
+        kept = PeriodicSteadyStateSolver(
+            exclude_impulse=False, max_harmonics=4096, rtol=1e-2, method=method
+        )
+        with pytest.raises(SolverError):  # with the Dirac the acceleration RMS does not exist
+            kept.solve(car, profile=StepProfile(), speed_m_per_s=V)
     excl = PeriodicSteadyStateSolver().solve(car, profile=StepProfile(), speed_m_per_s=V)
     raw = PeriodicSteadyStateSolver(exclude_impulse=False).solve(
         car, profile=RampProfile(), speed_m_per_s=V
@@ -157,7 +160,7 @@ def test_time_history_of_the_periodic_solver_matches_a_long_run(profile):
 
 def test_superposition_of_profiles():
     car = NMI92_GEOMETRIES[2].car(model_iv())
-    solver = PeriodicSteadyStateSolver(rtol=1e-9)
+    solver = PeriodicSteadyStateSolver(rtol=1e-9, method="harmonic")
     parts = [StepProfile(), CamberProfile(camber_m=0.02)]
     both = solver.solve(car, profile=superpose(*parts), speed_m_per_s=V)
     sep = [solver.solve(car, profile=p, speed_m_per_s=V) for p in parts]

@@ -8,7 +8,10 @@ construction leaves a periodic geometry. Each profile here is exactly periodic w
 * ``fourier(k)`` — the exact complex Fourier coefficients ``c_k`` of
   ``z_g(x) = sum_k c_k exp(j 2 pi k x / P)`` (two-sided, ``c_-k = conj(c_k)``);
 * ``jumps()`` — positions in ``[0, P)`` and sizes of the discontinuities of ``z_g`` (a
-  relative damper transmits an impulse there; see :mod:`guideway.solvers.periodic`).
+  relative damper transmits an impulse there; see :mod:`guideway.solvers.periodic`);
+* ``polynomial_pieces()`` (steps, ramps, the parabolic camber and their superpositions) —
+  the profile over one period as a :class:`PiecewisePolynomial`, for the exact periodic
+  steady state of :mod:`guideway.solvers.periodic_exact`.
 
 Profiles (default parameters = the study's: ``L_s = 25 m``, ``h = 1 cm``, ``s = 1e-3``):
 
@@ -42,8 +45,10 @@ __all__ = [
     "CompositeProfile",
     "HarmonicProfile",
     "PeriodicProfile",
+    "PiecewisePolynomial",
     "RampProfile",
     "StepProfile",
+    "polynomial_pieces",
     "superpose",
 ]
 
@@ -67,6 +72,78 @@ class PeriodicProfile(Protocol):
     def jumps(self) -> tuple[FloatArray, FloatArray]: ...
 
     def scaled(self, factor: float) -> PeriodicProfile: ...
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PiecewisePolynomial:
+    """A periodic function given piece by piece over one period ``[0, P)``::
+
+        z(x) = sum_j coefficients[i, j] (x - breaks_m[i])^j,   breaks_m[i] <= x < breaks_m[i+1]
+
+    ``breaks_m`` rises from 0 to ``P`` (``n + 1`` values), ``coefficients`` is ``(n, d + 1)``
+    (powers of metres); outside ``[0, P)`` the function repeats. Values at a break are right
+    limits.
+    """
+
+    breaks_m: FloatArray
+    coefficients: FloatArray
+
+    def __post_init__(self) -> None:
+        breaks = np.asarray(self.breaks_m, dtype=float)
+        coeffs = np.atleast_2d(np.asarray(self.coefficients, dtype=float))
+        if breaks.ndim != 1 or breaks.size < 2 or breaks[0] != 0.0 or np.any(np.diff(breaks) <= 0):
+            raise GuidewayValueError("breaks_m", self.breaks_m, "must rise strictly from 0")
+        if coeffs.shape[0] != breaks.size - 1 or not np.all(np.isfinite(coeffs)):
+            raise GuidewayValueError(
+                "coefficients", coeffs.shape, f"must be finite, {breaks.size - 1} rows (pieces)"
+            )
+        object.__setattr__(self, "breaks_m", breaks)
+        object.__setattr__(self, "coefficients", coeffs)
+
+    @property
+    def period_m(self) -> float:
+        return float(self.breaks_m[-1])
+
+    @property
+    def degree(self) -> int:
+        return int(self.coefficients.shape[1] - 1)
+
+    def taylor(self, x_m: npt.ArrayLike, *, tol: float = 1e-10) -> FloatArray:
+        """Coefficients ``t[..., r]`` of ``z(x + xi) = sum_r t[r] xi^r`` for small ``xi >= 0``
+        (the piece starting at or after ``x``: right limits; a break within ``tol P`` of
+        ``x`` counts as at ``x``)."""
+        x = np.asarray(x_m, dtype=float)
+        period = self.period_m
+        xm = np.mod(x, period)
+        xm = np.where(xm > period * (1.0 - tol), xm - period, xm)
+        piece = np.searchsorted(self.breaks_m, xm + tol * period, side="right") - 1
+        piece = np.clip(piece, 0, self.breaks_m.size - 2)
+        delta = xm - self.breaks_m[piece]
+        c = self.coefficients[piece]  # (..., d + 1)
+        out = np.zeros_like(c)
+        for r in range(self.degree + 1):
+            for j in range(r, self.degree + 1):
+                out[..., r] += c[..., j] * math.comb(j, r) * delta ** (j - r)
+        return out
+
+    def __call__(self, x_m: npt.ArrayLike) -> FloatArray:
+        """``z(x)`` (right limits at the breaks)."""
+        return np.asarray(self.taylor(x_m)[..., 0], dtype=float)
+
+    def tiled(self, period_m: float) -> PiecewisePolynomial:
+        """The same function over ``period_m``, a whole multiple of this period."""
+        reps = round(period_m / self.period_m)
+        starts = (self.breaks_m[:-1][None, :] + self.period_m * np.arange(reps)[:, None]).ravel()
+        return PiecewisePolynomial(
+            np.append(starts, reps * self.period_m), np.tile(self.coefficients, (reps, 1))
+        )
+
+
+def polynomial_pieces(profile: object) -> PiecewisePolynomial | None:
+    """The profile as a :class:`PiecewisePolynomial` over its period, or None where it is not
+    piecewise polynomial (a sine camber, a sinusoid) or does not say."""
+    pieces = getattr(profile, "polynomial_pieces", None)
+    return None if pieces is None else pieces()
 
 
 def _pattern(field: str, values: Sequence[float]) -> tuple[float, ...]:
@@ -178,6 +255,12 @@ class StepProfile(_RepeatingSpans):
         keep = sizes != 0.0
         return where[keep], sizes[keep]
 
+    def polynomial_pieces(self) -> PiecewisePolynomial:
+        """One constant piece per span."""
+        levels = np.asarray(self.pattern, dtype=float) * self.step_height_m
+        breaks = self.span_length_m * np.arange(len(levels) + 1, dtype=float)
+        return PiecewisePolynomial(breaks, levels[:, None])
+
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
 class RampProfile(_RepeatingSpans):
@@ -227,6 +310,13 @@ class RampProfile(_RepeatingSpans):
         out[nz] = d[nz] / (1j * 2.0 * np.pi * kk[nz] / self.period_m)
         out[~nz] = 0.5 * (piers + np.roll(piers, -1)).mean()  # mean of straight spans
         return out
+
+    def polynomial_pieces(self) -> PiecewisePolynomial:
+        """One straight piece per span, from pier to pier."""
+        piers = self._piers()
+        slopes = (np.roll(piers, -1) - piers) / self.span_length_m
+        breaks = self.span_length_m * np.arange(len(piers) + 1, dtype=float)
+        return PiecewisePolynomial(breaks, np.stack([piers, slopes], axis=1))
 
     def jumps(self) -> tuple[FloatArray, FloatArray]:
         return np.zeros(0), np.zeros(0)
@@ -292,6 +382,15 @@ class CamberProfile:
     def breakpoints_m(self, lo: float, hi: float) -> FloatArray:
         """Piers in ``[lo, hi]`` (the arches meet at a kink there)."""
         return _piers_between(self.span_length_m, lo, hi)
+
+    def polynomial_pieces(self) -> PiecewisePolynomial | None:
+        """The parabolic arch ``(4h/L) x - (4h/L^2) x^2`` on one span; None for the sine."""
+        if self.shape != "parabolic":
+            return None
+        length, h = self.span_length_m, self.camber_m
+        return PiecewisePolynomial(
+            np.array([0.0, length]), np.array([[0.0, 4.0 * h / length, -4.0 * h / length**2]])
+        )
 
     def jumps(self) -> tuple[FloatArray, FloatArray]:
         return np.zeros(0), np.zeros(0)
@@ -411,6 +510,23 @@ class CompositeProfile:
         if not xs:
             return np.zeros(0), np.zeros(0)
         return np.concatenate(xs), np.concatenate(sizes)
+
+    def polynomial_pieces(self) -> PiecewisePolynomial | None:
+        """The sum of the parts' pieces over the common period (None if a part has none)."""
+        parts = [polynomial_pieces(p) for p in self.parts]
+        if any(p is None for p in parts):
+            return None
+        period = self.period_m
+        tiled = [p.tiled(period) for p in parts if p is not None]
+        breaks = np.unique(np.concatenate([t.breaks_m for t in tiled]))
+        keep = np.append(np.diff(breaks) > 1e-10 * period, True)  # merge coincident breaks
+        breaks = breaks[keep]
+        breaks[-1] = period
+        degree = max(t.degree for t in tiled)
+        coeffs = np.zeros((breaks.size - 1, degree + 1))
+        for t in tiled:
+            coeffs[:, : t.degree + 1] += t.taylor(breaks[:-1])
+        return PiecewisePolynomial(breaks, coeffs)
 
 
 def superpose(*profiles: PeriodicProfile) -> CompositeProfile:

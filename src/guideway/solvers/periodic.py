@@ -1,4 +1,11 @@
-"""Periodic steady state on a span-periodic guideway: exact harmonic sum.
+"""Periodic steady state on a span-periodic guideway: exact per-piece solution or harmonic sum.
+
+``PeriodicSteadyStateSolver(method="auto")`` (the default) solves piecewise-polynomial
+profiles (steps, ramps, the parabolic camber and their sums) met by point contacts exactly,
+piece by piece with the matrix exponential (:mod:`guideway.solvers.periodic_exact`), and
+every other profile (a sine camber, sinusoids, pads) by the converged harmonic sum below;
+``method="exact"`` or ``"harmonic"`` forces one (the harmonic sum is the exact method's
+independent check in the tests).
 
 A profile of period ``P`` (:mod:`guideway.models.span_profiles`) passed at speed ``v > 0``
 is a periodic input of period ``T = P/v``; suspension ``i`` at train position ``X_i`` sees
@@ -39,6 +46,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -50,6 +58,7 @@ from guideway.models.linear_system import vehicle_poles
 from guideway.models.span_profiles import PeriodicProfile
 from guideway.models.vehicle import Car, Train
 from guideway.solvers.frequency import frequency_response_array
+from guideway.solvers.periodic_exact import exact_applies, exact_mean_squares
 from guideway.solvers.results import (
     DISPLACEMENT_VARIABLES,
     ResultAccessors,
@@ -109,19 +118,23 @@ class PeriodicResponse(ResultAccessors):
     ----------
     rms
         RMS over one period of every output (Dataset; ``design`` dim for a batch).
+    method
+        ``"exact"`` (per-piece matrix exponential) or ``"harmonic"`` (converged sum).
     n_harmonics
-        Harmonics used (the converged count).
+        Harmonics used (the converged count; 0 for the exact method).
     coefficients
-        ``Y_k`` for ``k = 0..n_harmonics`` (B, K+1, p), impulses excluded as configured.
+        ``Y_k`` for ``k = 0..n_harmonics`` (B, K+1, p), impulses excluded as configured;
+        None for the exact method (:func:`harmonic_coefficients` gives any of them).
     """
 
     model: LinearModel
     profile: PeriodicProfile
     speed_m_per_s: float
     rms: xr.Dataset
-    coefficients: ComplexArray
+    coefficients: ComplexArray | None
     n_harmonics: int
     single: bool
+    method: str = "harmonic"
 
     @property
     def period_s(self) -> float:
@@ -178,10 +191,14 @@ class PeriodicResponse(ResultAccessors):
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
 class PeriodicSteadyStateSolver:
-    """Exact periodic steady state by a converged harmonic sum (see the module docstring).
+    """Exact periodic steady state (see the module docstring).
 
     Parameters
     ----------
+    method
+        ``"auto"``: the exact per-piece solution where it applies (piecewise-polynomial
+        profile, point contacts), else the harmonic sum; ``"exact"`` (refuses a profile or
+        vehicle it does not apply to, naming why) or ``"harmonic"``.
     rtol
         Convergence criterion on every mean square between harmonic doublings.
     initial_harmonics, max_harmonics
@@ -199,8 +216,11 @@ class PeriodicSteadyStateSolver:
     exclude_impulse: bool = True
     points_m: tuple[float, ...] = ()
     model_i_pitch_quirk: bool = False
+    method: Literal["auto", "exact", "harmonic"] = "auto"
 
     def __post_init__(self) -> None:
+        if self.method not in ("auto", "exact", "harmonic"):
+            raise GuidewayValueError("method", self.method, "must be 'auto', 'exact' or 'harmonic'")
         check_positive("rtol", self.rtol)
         if self.initial_harmonics < 8 or self.max_harmonics < self.initial_harmonics:
             raise GuidewayValueError(
@@ -223,8 +243,15 @@ class PeriodicSteadyStateSolver:
             vehicle, points_m=self.points_m, model_i_pitch_quirk=self.model_i_pitch_quirk
         )
         vehicle_poles(model)  # refuse unstable or undamped vehicles up front
-        coeffs, current = self._converged_coefficients(model, profile, speed)
-        k_count = coeffs.shape[1] - 1
+        method = self._method(model, profile)
+        coeffs: ComplexArray | None = None
+        if method == "exact":
+            pieces = profile.polynomial_pieces()  # type: ignore[attr-defined]
+            current = exact_mean_squares(model, pieces, speed, exclude_impulse=self.exclude_impulse)
+            k_count = 0
+        else:
+            coeffs, current = self._converged_coefficients(model, profile, speed)
+            k_count = coeffs.shape[1] - 1
         rms = outputs_to_dataset(
             np.sqrt(np.maximum(current, 0.0)),
             model,
@@ -235,6 +262,7 @@ class PeriodicSteadyStateSolver:
                 "period_m": profile.period_m,
                 "profile": type(profile).__name__,
                 "n_harmonics": k_count,
+                "method": method,
                 "quantity": "rms over one period",
             },
         )
@@ -246,7 +274,19 @@ class PeriodicSteadyStateSolver:
             coefficients=coeffs,
             n_harmonics=k_count,
             single=single,
+            method=method,
         )
+
+    def _method(self, model: LinearModel, profile: PeriodicProfile) -> str:
+        """``"exact"`` or ``"harmonic"`` for this model and profile."""
+        if self.method == "harmonic":
+            return "harmonic"
+        why_not = exact_applies(model, profile)
+        if why_not is None:
+            return "exact"
+        if self.method == "exact":
+            raise GuidewayValueError("method", "exact", f"{why_not}; got {profile!r}")
+        return "harmonic"
 
     def _converged_coefficients(
         self, model: LinearModel, profile: PeriodicProfile, speed: float

@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from importlib import resources
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 import xarray as xr
 
@@ -205,7 +206,9 @@ def response_table(
     """
     cases = load_cases(table)
     columns = [*_DESIGN_COLUMNS, "input"]
-    designs = cases[columns].drop_duplicates().reset_index(drop=True)
+    row_keys = list(cases[columns].itertuples(index=False, name=None))
+    design_index = {key: i for i, key in enumerate(dict.fromkeys(row_keys))}
+    designs = pd.DataFrame(list(design_index), columns=columns)
     groups: dict[tuple[str, int, bool, str], list[int]] = {}
     cars = []
     for i in range(len(designs)):
@@ -224,7 +227,8 @@ def response_table(
     done = 0
     if progress:
         progress(f"Table {table}", 0, len(designs))
-    by_design: dict[int, tuple[xr.Dataset, xr.Dataset]] = {}  # (publication, consistent)
+    # design -> (publication, consistent) RMS of its group and its place in that group
+    by_design: dict[int, tuple[xr.Dataset, xr.Dataset, int]] = {}
     for (_, n_suspensions, has_module, input_name), idx in groups.items():
         batch = [cars[i] for i in idx]
         consistent = _rms_batch(table, input_name, batch, quirk=False)
@@ -233,22 +237,39 @@ def response_table(
         if table in QUIRK_TABLES and not has_module and n_suspensions > 1:
             publication = _rms_batch(table, input_name, batch, quirk=True)
         for j, i in enumerate(idx):
-            by_design[i] = (publication.isel(design=j), consistent.isel(design=j))
+            by_design[i] = (publication, consistent, j)
         done += len(idx)
         if progress:
             progress(f"Table {table}", done, len(designs))
-    design_index = {tuple(designs.loc[i, columns]): i for i in range(len(designs))}
+    cells = _TableCells(standard_gravity)
     out = cases.copy()
     val, cons = [], []
-    for _, row in cases.iterrows():
-        rms_p, rms_c = by_design[design_index[tuple(row[columns])]]
-        vq = _table_value(rms_p, row["position"], row["quantity"], standard_gravity)
-        vc = _table_value(rms_c, row["position"], row["quantity"], standard_gravity)
+    for key, position, quantity in zip(row_keys, cases["position"], cases["quantity"], strict=True):
+        rms_p, rms_c, j = by_design[design_index[key]]
+        vq = cells.value(rms_p, position, quantity, j)
+        vc = cells.value(rms_c, position, quantity, j)
         val.append(vq)
         cons.append(vc if not math.isclose(vq, vc, rel_tol=1e-12, abs_tol=0.0) else np.nan)
     out["value"] = val
     out["value_consistent"] = cons
     return out
+
+
+class _TableCells:
+    """Table cells from batch RMS results, each (result, position, quantity) column looked up
+    once: ``value(rms, position, quantity, j)`` is design ``j``'s cell (:func:`_table_value`)."""
+
+    def __init__(self, standard_gravity: float) -> None:
+        self._gravity = standard_gravity
+        self._columns: dict[tuple[int, str, str], npt.NDArray[np.float64]] = {}
+
+    def value(self, rms: xr.Dataset, position: str, quantity: str, j: int) -> float:
+        key = (id(rms), position, quantity)
+        column = self._columns.get(key)
+        if column is None:
+            cell = _table_value(rms, position, quantity, self._gravity, as_array=True)
+            column = self._columns[key] = np.asarray(cell, dtype=float)
+        return float(column[j])
 
 
 def tolerance_table(
@@ -297,14 +318,24 @@ def tolerance_table(
     return out
 
 
-def _table_value(rms: xr.Dataset, position: str, quantity: str, standard_gravity: float) -> float:
+def _table_value(
+    rms: xr.Dataset,
+    position: str,
+    quantity: str,
+    standard_gravity: float,
+    *,
+    as_array: bool = False,
+) -> float | npt.NDArray[np.float64]:
     """A table cell from an RMS result: ``acc_rms_g`` at a point, ``gap_rms_m`` at a suspension
-    (``center`` of a one-dimensional car is its only suspension)."""
+    (``center`` of a one-dimensional car is its only suspension); ``as_array``: the cells of
+    every design of a batch result."""
     if quantity == "acc_rms_g":
-        return float(select_location(rms, "acceleration", position)) / standard_gravity
-    if quantity == "gap_rms_m":
-        return float(select_location(rms, "gap", "s1" if position == "center" else position))
-    raise GuidewayValueError("quantity", quantity, "must be 'acc_rms_g' or 'gap_rms_m'")
+        cell = select_location(rms, "acceleration", position).to_numpy() / standard_gravity
+    elif quantity == "gap_rms_m":
+        cell = select_location(rms, "gap", "s1" if position == "center" else position).to_numpy()
+    else:
+        raise GuidewayValueError("quantity", quantity, "must be 'acc_rms_g' or 'gap_rms_m'")
+    return np.asarray(cell, dtype=float) if as_array else float(cell)
 
 
 def table_1_1(

@@ -5,13 +5,17 @@ current loop at the coupled step, touchdown detected in the run's record."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
 
 from guideway.errors import GuidewayValueError
 from guideway.models.beams import ContinuousBeam, Guideway, Span
-from guideway.models.magnets import GRAVITY_M_S2, EmsMagnet, EmsSuspension
+from guideway.models.magnets import GRAVITY_M_S2, EdsSuspension, EmsMagnet, EmsSuspension
 from guideway.models.parameter_sets import nmi92_flex_design
 from guideway.models.span_profiles import CamberProfile, HarmonicProfile, StepProfile
 from guideway.models.suspension import SuspensionDesign, SuspensionModel
@@ -219,3 +223,43 @@ def test_rigid_guideway_runs_through_the_coupled_path_too() -> None:
     assert coupled.touchdown
     dt = coupled.result.attrs["time_step_s"]
     assert abs(coupled.events["time_s"].iloc[0] - radau.events["time_s"].iloc[0]) <= 2 * dt
+
+
+def test_eds_train_with_lag_on_spans_agrees_with_the_radau_reference() -> None:
+    """Two cars, one on EDS with the eddy-current lag (Model III at 3.5 Hz, lambda 0.2 m)
+    and one on EMS with integral action, 30 m apart on two cambered spans: every magnet
+    state goes through the coupled path; peaks of gap deviation, body acceleration and
+    midspan deflection, per car, within 1e-3 of Radau's."""
+    design = SuspensionDesign(model=SuspensionModel.III, f_s_hz=1.0, zeta_s=0.25, f_u_hz=3.5,
+                              zeta_u=0.1, mass_ratio=0.25)  # fmt: skip
+    eds = EdsSuspension.from_design(design, sprung_mass_kg=0.75 * MASS,
+                                    characteristic_speed_m_per_s=10.0, field_wavelength_m=0.2)  # fmt: skip
+    ems = EmsSuspension.from_design(nmi92_flex_design("IV", 3.5), sprung_mass_kg=0.75 * MASS,
+                                    magnet=MAGNET, nominal_gap_m=0.01, voltage_limit_v=400.0,
+                                    integral_gain_a_per_m_s=2e3)  # fmt: skip
+    cars = [MagnetCar(suspensions=(eds,), name="eds"),
+            MagnetCar(suspensions=(ems,), offset_m=-30.0, name="ems")]  # fmt: skip
+    kw = {"speed_m_per_s": SPEED, "guideway": spans(eds.weight_n, 2), "output_step_s": 5e-4}
+    camber = CamberProfile(span_length_m=25.0, camber_m=0.002)
+    radau = simulate_magnet_train(cars, camber, solver="radau", **kw).result
+    coupled = simulate_magnet_train(cars, camber, **kw).result
+    assert coupled.attrs["solver"] == "coupled"
+    for var in ("gap_m", "body_acceleration_m_s2"):
+        dim = "suspension" if var == "gap_m" else "car"
+        ref = radau[var] - (radau["nominal_gap_m"] if var == "gap_m" else 0.0)
+        new = coupled[var] - (coupled["nominal_gap_m"] if var == "gap_m" else 0.0)
+        for label in ref[dim].values:
+            peak = float(abs(ref.sel({dim: label})).max())
+            assert peak > 0.0
+            assert abs(float(abs(new.sel({dim: label})).max()) - peak) <= 1e-3 * peak, (var, label)
+    peaks = radau["deflection_m"].max("time").values
+    np.testing.assert_allclose(coupled["deflection_m"].max("time").values, peaks, rtol=1e-3)
+    assert float(abs(coupled["drag_n"].sel(suspension="eds.s1")).min()) > 0.0  # EDS drag
+
+
+def test_magnet_benchmark_runs_and_checks_agreement() -> None:
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_magnets.py"
+    proc = subprocess.run([sys.executable, str(script), "--spans", "1"], capture_output=True,
+                          text=True, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "ratio radau/coupled" in proc.stdout

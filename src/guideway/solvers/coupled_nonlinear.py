@@ -29,14 +29,18 @@ place of a velocity and ``e'`` in that of an acceleration)::
     e+ = e + h ((1 - gamma) e' + gamma e'+)
 
 solved for ``(a+, e'+)`` by Newton's method (the element Jacobians by central differences
-of their inputs, :func:`element_jacobian`, once per step; iterations until the update is
-below ``1e-10`` of the unknowns' scale). With ``gamma = 1/2 - a_m + a_f`` both are second
-order; a linear element makes it the linear generalised-alpha step (the linear limit: equal
-to :class:`~guideway.solvers.coupled.CoupledSolver` to rounding), and the method is
-unconditionally stable for a stiff first-order state (the EMS coil's 1 kHz current loop at
-the coupled time step). Kinks of the inputs (beam ends, profile breakpoints and jumps under
-a contact point) end a step and the state restarts from the right limits there, as in the
-linear stepper (:func:`~guideway.solvers.coupled_stepper.input_breaks`).
+of their inputs, :func:`element_jacobian`; the Newton matrix kept from step to step while
+it converges within a few iterations, else rebuilt at every iterate with damped updates;
+iterations until the update is below ``1e-10`` of the unknowns' scale). With ``gamma =
+1/2 - a_m + a_f`` both are second order; a linear element makes it the linear
+generalised-alpha step (the linear limit: equal to
+:class:`~guideway.solvers.coupled.CoupledSolver` to rounding); for a linear first-order
+state the rule is A-stable (spectral radius <= 1 for ``Re(h lambda) <= 0``, ``rho_inf`` at
+infinity), so the EMS coil's stiff 1 kHz current loop is stable at the
+coupled time step (tested at 13 times ``1 / (2 pi f_c)``). Kinks of the inputs (beam
+ends, profile breakpoints and jumps under a contact point) end a step and the state
+restarts from the right limits there, as in the linear stepper
+(:func:`~guideway.solvers.coupled_stepper.input_breaks`).
 """
 
 from __future__ import annotations

@@ -42,6 +42,8 @@ from guideway.io.scenario import (
     parse_scenario,
     resolve_section,
 )
+from guideway.models.design_batch import CarBatch
+from guideway.models.topologies import MagnetModule, ModelI
 from guideway.solvers.random import RandomResponseSolver
 from guideway.solvers.results import select_location
 from guideway.studies.sweeps import Axis, Batching, Linspace, SweepSpec, set_path
@@ -218,13 +220,35 @@ def evaluate_cases(resolved: list[dict[str, Any]]) -> list[dict[str, float]]:
         first.model_copy(update={"suspension": section.model_validate(r["suspension"])})
         for r in resolved[1:]
     ]
-    vehicles = [sc.vehicle_model() for sc in scenarios]
+    vehicles = _design_batch(scenarios) or [sc.vehicle_model() for sc in scenarios]
     roughness = first.roughness_model()
     solver = RandomResponseSolver(band_hz=first.outputs.band_hz, points_m=first.output_points_m())
     rms = solver.solve(
         vehicles, speed_m_per_s=first.operation.speed_m_per_s, roughness=roughness
     ).rms
     return _batch_rms_metrics("random", rms, first.outputs.standard_gravity, len(resolved))
+
+
+def _design_batch(scenarios: list[Scenario]) -> CarBatch | None:
+    """The cars of scenarios that differ only in ``[suspension]`` as one
+    :class:`~guideway.models.design_batch.CarBatch` (arrays of the design parameters, no
+    car built per case) where that is the same model: one car, a built-in Model I-IV, the
+    same parameters given in every case, the body mass given (not derived from a total
+    mass per design). None otherwise (then every case's car is built)."""
+    first = scenarios[0]
+    given = first.suspension.model_fields_set - {"model"}
+    if (
+        first.train.cars != 1
+        or first.vehicle.total_mass_kg is not None
+        or type(first.design().topology) not in (ModelI, MagnetModule)
+        or any(sc.suspension.model_fields_set - {"model"} != given for sc in scenarios)
+    ):
+        return None
+    values = {k: [getattr(sc.suspension, k) for sc in scenarios] for k in sorted(given)}
+    if any(v is None for column in values.values() for v in column):
+        return None
+    template = first.vehicle_model().cars[0]
+    return CarBatch.from_designs(template, **{k: np.asarray(v, float) for k, v in values.items()})
 
 
 def _batch_rms_metrics(prefix: str, rms: xr.Dataset, g: float, n: int) -> list[dict[str, float]]:

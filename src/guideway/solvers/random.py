@@ -46,6 +46,12 @@ from guideway.models.linear_system import (
 from guideway.models.profiles import RandomRoughness
 from guideway.models.spectra import IrregularitySpectrum, check_wavelength_band
 from guideway.models.vehicle import Car, Train
+from guideway.solvers.delayed_kernels import (
+    OK,
+    TOO_MANY_PANELS,
+    compiled_model,
+    delayed_band_integrals,
+)
 from guideway.solvers.frequency import check_speed, frequency_response_array
 from guideway.solvers.quadrature import adaptive_band_integral, rational_band_integral
 from guideway.solvers.results import (
@@ -183,6 +189,65 @@ def _adaptive_mean_square(
     return adaptive_band_integral(integrand, bands, breakpoints=_breakpoints(poles[0]), rtol=rtol)
 
 
+def _distinct_output_rows(model: LinearModel) -> tuple[list[int], list[int]]:
+    """Output rows to integrate: the first of each set of rows equal in every matrix of
+    (2) for every design; and per output the kept row it copies."""
+    full = np.concatenate(
+        [
+            np.concatenate([model.y_q, model.y_v, model.y_a], axis=2)
+            .transpose(1, 0, 2)
+            .reshape(len(model.outputs), -1),
+            model.w_u,
+            model.w_v,
+        ],
+        axis=1,
+    )
+    keep: list[int] = []
+    source: list[int] = []
+    for o in range(full.shape[0]):
+        match = next((j for j, r in enumerate(keep) if np.array_equal(full[o], full[r])), None)
+        source.append(len(keep) if match is None else match)
+        if match is None:
+            keep.append(o)
+    return keep, source
+
+
+def _compiled_adaptive_mean_square(
+    model: LinearModel,
+    designs: npt.NDArray[np.intp],
+    roughness: RandomRoughness,
+    speed: float,
+    bands: FloatArray,
+    rtol: float,
+) -> FloatArray:
+    """Band mean squares (len(designs), nb, p) by the adaptive scheme of
+    :func:`_adaptive_mean_square` in one compiled loop over the designs
+    (:mod:`guideway.solvers.delayed_kernels`: the same panels, the same stopping rule)."""
+    keep, source = _distinct_output_rows(model)
+    sub = model if designs.size == model.batch_size else _select_designs(model, designs)
+    arrays = compiled_model(
+        sub,
+        keep,
+        speed,
+        roughness.roughness_coefficient * abs(speed) ** (roughness.exponent - 1.0),
+        roughness.exponent,
+    )
+    values, status = delayed_band_integrals(arrays, len(keep), bands, rtol=rtol)
+    if np.any(status == TOO_MANY_PANELS):
+        raise SolverError(f"adaptive quadrature did not reach rtol={rtol:g} within 200000 panels")
+    if np.any(status != OK):
+        raise SolverError("the integrand is not finite in the band (undamped resonance?)")
+    return values[:, :, source]
+
+
+def _select_designs(model: LinearModel, designs: npt.NDArray[np.intp]) -> LinearModel:
+    """``model`` restricted to ``designs`` (the per-design matrices indexed)."""
+    batched = ("mass", "damping", "stiffness", "absolute_damping", "input_stiffness",
+               "input_damping", "input_self_stiffness", "input_self_damping",
+               "y_q", "y_v", "y_a")  # fmt: skip
+    return dataclasses.replace(model, **{k: getattr(model, k)[designs] for k in batched})
+
+
 def band_mean_square(
     model: LinearModel,
     *,
@@ -222,6 +287,11 @@ def band_mean_square(
             result[good] = values[good]
             used[good] = "exact"
             remaining = remaining[~good]
+    if remaining.size and isinstance(roughness, RandomRoughness):
+        result[remaining] = _compiled_adaptive_mean_square(
+            model, remaining, roughness, speed, bands, rtol
+        )
+        return result, used
     for d in remaining:
         result[d] = _adaptive_mean_square(model, int(d), roughness, speed, bands, rtol)
     return result, used

@@ -196,9 +196,26 @@ def case_key(resolved: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+def _copy_tree(data: Any) -> Any:
+    """A deep copy of parsed TOML/JSON data (dicts, lists, immutable scalars), several
+    times faster than :func:`copy.deepcopy`; anything else goes to :func:`copy.deepcopy`."""
+    if isinstance(data, dict):
+        return {k: _copy_tree(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_copy_tree(v) for v in data]
+    if data is None or isinstance(data, str | int | float | bool):
+        return data
+    return copy.deepcopy(data)
+
+
 def set_path(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
     """A deep copy of ``data`` with ``path`` (``a.b.c``; ``profile.0.camber_m`` for lists) set."""
-    out = copy.deepcopy(data)
+    out = _copy_tree(data)
+    _set_in_place(out, path, value)
+    return out
+
+
+def _set_in_place(out: dict[str, Any], path: str, value: Any) -> None:
     node: Any = out
     parts = path.split(".")
     for part in parts[:-1]:
@@ -208,7 +225,6 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
         node[int(last)] = value
     else:
         node[last] = value
-    return out
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -299,10 +315,10 @@ class SweepSpec:
                 rest, i = divmod(rest, size)
                 combo.append(axis.values[i])
             combo.reverse()
-        resolved = base
+        resolved = _copy_tree(base)  # one copy, the axes set in it in order
         overrides = {}
         for axis, value in zip(self.axes, combo, strict=True):
-            resolved = set_path(resolved, axis.path, value)
+            _set_in_place(resolved, axis.path, _copy_tree(value))
             overrides[axis.path] = value
         return Case(index=index, overrides=overrides, resolved=resolved, key=case_key(resolved))
 

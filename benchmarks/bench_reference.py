@@ -1,17 +1,18 @@
 """Benchmark: the reference study's rigid-guideway tables against a research-grade reference
 implementation, timed in the same run.
 
-Times guideway's computation of the response tables 3.1-3.4 (random roughness) and 4.1,
-4.2, 4.4, 4.5, 4.7, 4.8 (span-periodic steps, ramps, camber) -- what
-``guideway reference --no-plots --only <table>`` computes for them, without reading the
-published values or writing files -- and the same tables by ``reference_study.py`` (beside
-this file: vectorised numpy, dense-grid quadrature for the random tables, exact periodic sums
-over 8,192 harmonics), checks that every value agrees (1e-6 relative) and prints the time
-ratio per table and overall, and whether the issue's goal (>= 5x) is met.
+Times guideway's computation of the response tables 3.1-3.4 (random roughness), 4.1, 4.2,
+4.4, 4.5, 4.7, 4.8 (span-periodic steps, ramps, camber) and the tolerance tables 4.3, 4.6,
+4.9 -- what ``guideway reference --no-plots --only <table>`` computes for them, without
+reading the published values or writing files -- and the same tables by
+``reference_study.py`` (beside this file: vectorised numpy, dense-grid quadrature for the
+random tables, exact periodic sums over 8,192 harmonics), checks that every value agrees
+(1e-6 relative) and prints the time ratio per table and overall, and whether the issue's
+goal (>= 5x) is met on these rigid-guideway tables.
 
-Not covered: the tolerance tables 4.3/4.6/4.9 and the flexible-guideway Section 5 (Figs.
-5.1/5.2, Section 5.3, Table 5.3): ``--flex`` only times guideway's Section 5 (minutes) and
-says so, as no batched-RK4 reference of the coupled runs is written here.
+Not covered: the flexible-guideway Section 5 (Figs. 5.1/5.2, Section 5.3, Table 5.3):
+``--flex`` only times guideway's Section 5 (minutes) and says so, as no batched-RK4
+reference of the coupled runs is written here.
 
 Run: ``python benchmarks/bench_reference.py [--tables 3.1,4.1] [--flex]``
 """
@@ -34,10 +35,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from guideway.studies.reference import (
     PERIODIC_TABLES,
     RANDOM_TABLES,
+    TOLERANCE_TABLES,
     response_table,
     run_reference_study,
+    tolerance_table,
 )
-from reference_study import reference_table
+from reference_study import reference_table, reference_tolerance_table
 
 GOAL = 5.0
 TOLERANCE = 1e-6
@@ -51,7 +54,8 @@ def timed(fun):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tables", default=",".join((*RANDOM_TABLES, *PERIODIC_TABLES)))
+    rigid = (*RANDOM_TABLES, *PERIODIC_TABLES, *TOLERANCE_TABLES)
+    parser.add_argument("--tables", default=",".join(rigid))
     parser.add_argument("--flex", action="store_true", help="also time Section 5 (slow)")
     args = parser.parse_args()
     tables = [t.strip() for t in args.tables.split(",") if t.strip()]
@@ -61,8 +65,13 @@ def main() -> None:
     print(f"{'table':6s} {'rows':>5s} {'guideway s':>11s} {'reference s':>12s} {'ratio':>7s} "
           f"{'max rel diff':>13s}")  # fmt: skip
     for table in tables:
-        ours, c1, w1 = timed(lambda t=table: response_table(t))
-        ref, c2, w2 = timed(lambda t=table: reference_table(t))
+        ours_f, ref_f = (
+            (tolerance_table, reference_tolerance_table)
+            if table in TOLERANCE_TABLES
+            else (response_table, reference_table)
+        )
+        ours, c1, w1 = timed(lambda t=table, f=ours_f: f(t))
+        ref, c2, w2 = timed(lambda t=table, f=ref_f: f(t))
         a, b = ours["value"].to_numpy(float), ref["value"].to_numpy(float)
         diff = float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
         worst = max(worst, diff)

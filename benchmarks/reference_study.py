@@ -1,5 +1,5 @@
-"""A research-grade reference implementation of the rigid-guideway tables (3.1-3.4, 4.1, 4.2,
-4.4, 4.5, 4.7, 4.8), for ``bench_reference.py``.
+"""A research-grade reference implementation of the rigid-guideway tables (3.1-3.4, 4.1-4.9),
+for ``bench_reference.py``.
 
 What a careful researcher would write with numpy, independent of guideway's solvers: the
 model matrices ``M, C, K, K_g, C_g`` and output rows come from
@@ -16,7 +16,10 @@ everything else is here:
   harmonics with the profiles' Fourier coefficients derived here (square wave, triangle
   wave, parabolic camber), the Dirac part of the accelerations at a step excluded as the
   study does (point contacts; docs/models.md §4.2), and the ``C/k^2`` tail of the sum
-  added (``C`` from the last octave).
+  added (``C`` from the last octave);
+* tolerance tables 4.3/4.6/4.9: by linearity, the amplitude that brings the largest RMS
+  acceleration along the six-suspension car to 0.04 g, ``a_0 0.04 g / max RMS acc``, and the
+  largest RMS gap at that amplitude.
 """
 
 from __future__ import annotations
@@ -25,9 +28,11 @@ import numpy as np
 import pandas as pd
 
 from guideway.models.equations import LinearModel, assemble
+from guideway.models.parameter_sets import NMI92_SIX_SUSPENSION
 from guideway.models.suspension import SuspensionModel
 from guideway.studies.reference import (
     QUIRK_TABLES,
+    TOLERANCE_TABLES,
     design_from_row,
     geometry_for,
     load_cases,
@@ -40,6 +45,9 @@ SPAN = 25.0  # m
 STEP, SLOPE, CAMBER = 0.01, 1e-3, 0.01
 N_FREQUENCIES = 12_001
 N_HARMONICS = 8192
+ACC_LIMIT_G = 0.04
+#: reference amplitude a_0 of each input and its table unit per SI unit
+AMPLITUDES = {"step": (STEP, 100.0), "ramp": (SLOPE, 1000.0), "camber": (CAMBER, 100.0)}
 DESIGN_COLUMNS = ["model", "n_suspensions", "mass_ratio", "zeta_s", "zeta_u", "zeta_a",
                   "f_s_hz", "f_u_hz", "input"]  # fmt: skip
 
@@ -163,4 +171,38 @@ def reference_table(table: str) -> pd.DataFrame:
         _value(*results[tuple(r[DESIGN_COLUMNS])], r["position"], r["quantity"])
         for _, r in cases.iterrows()
     ]
+    return out
+
+
+def reference_tolerance_table(table: str) -> pd.DataFrame:
+    """Tables 4.3/4.6/4.9: tolerable amplitude [table unit] and the largest RMS gap [cm]
+    there, for the six-suspension car (mass ratio 0.25 with a magnet module)."""
+    name = TOLERANCE_TABLES[table]
+    cases = load_cases(table)
+    columns = ["model", "design", "zeta_s", "zeta_u", "zeta_a", "f_s_hz", "f_u_hz"]
+    designs = cases[columns].drop_duplicates().reset_index(drop=True)
+    groups: dict[str, list[int]] = {}
+    cars = []
+    for i in range(len(designs)):
+        row = designs.iloc[i].copy()
+        module = SuspensionModel.parse(row["model"]).has_magnet_module
+        row["mass_ratio"] = "0.25" if module else ""
+        cars.append(NMI92_SIX_SUSPENSION.car(design_from_row(row)))
+        groups.setdefault(row["model"], []).append(i)
+    a0, unit = AMPLITUDES[name]
+    results = {}
+    for idx in groups.values():
+        model = assemble([cars[i] for i in idx])
+        rms = np.sqrt(periodic_mean_squares(model, name))
+        acc = [i for i, o in enumerate(model.outputs) if o.quantity == "acceleration"]
+        gap = [i for i, o in enumerate(model.outputs) if o.quantity == "gap"]
+        scale = ACC_LIMIT_G * G / rms[:, acc].max(axis=1)
+        for j, i in enumerate(idx):
+            results[tuple(designs.loc[i])] = {
+                "amplitude_cm": a0 * scale[j] * unit,
+                "slope_1e-3": a0 * scale[j] * unit,
+                "gap_rms_cm": rms[j, gap].max() * scale[j] * 100.0,
+            }
+    out = cases.copy()
+    out["value"] = [results[tuple(r[columns])][r["quantity"]] for _, r in cases.iterrows()]
     return out

@@ -291,29 +291,37 @@ def tolerance_table(
     results: dict[tuple[str, ...], dict[str, float]] = {}
     if progress:
         progress(f"Table {table}", 0, len(designs))
-    for i in range(len(designs)):
-        row = designs.iloc[i].copy()
-        model = SuspensionModel.parse(row["model"])
-        row["mass_ratio"] = "0.25" if model.has_magnet_module else ""
-        car = NMI92_SIX_SUSPENSION.car(design_from_row(row))
+    groups: dict[str, list[int]] = {}  # one batched solve per suspension model (structure)
+    for i, model_name in enumerate(designs["model"]):
+        groups.setdefault(str(model_name), []).append(i)
+    amp_quantity, amp_scale = _TOLERANCE_UNITS[input_name]
+    done = 0
+    for idx in groups.values():
+        cars = []
+        for i in idx:
+            row = designs.iloc[i].copy()
+            model = SuspensionModel.parse(row["model"])
+            row["mass_ratio"] = "0.25" if model.has_magnet_module else ""
+            cars.append(NMI92_SIX_SUSPENSION.car(design_from_row(row)))
         tol = tolerable_amplitude(
-            car,
+            cars,
             profile=STUDY_PROFILES[input_name],
             speed_m_per_s=NMI92_SPEED_M_PER_S,
             acc_limit_g=acc_limit_g,
             standard_gravity=standard_gravity,
-        ).isel(design=0)
-        amp_quantity, amp_scale = _TOLERANCE_UNITS[input_name]
-        results[tuple(str(v) for v in designs.iloc[i][columns])] = {
-            amp_quantity: float(tol["amplitude"]) * amp_scale,
-            "gap_rms_cm": float(tol["gap_rms_m"]) * 100.0,
-        }
+        )
+        amplitude, gap = tol["amplitude"].to_numpy(), tol["gap_rms_m"].to_numpy()
+        for j, i in enumerate(idx):
+            results[tuple(str(v) for v in designs.iloc[i][columns])] = {
+                amp_quantity: float(amplitude[j]) * amp_scale,
+                "gap_rms_cm": float(gap[j]) * 100.0,
+            }
+        done += len(idx)
         if progress:
-            progress(f"Table {table}", i + 1, len(designs))
+            progress(f"Table {table}", done, len(designs))
     out = cases.copy()
-    out["value"] = [
-        results[tuple(str(v) for v in r[columns])][r["quantity"]] for _, r in cases.iterrows()
-    ]
+    keys = cases[columns].astype(str).itertuples(index=False, name=None)
+    out["value"] = [results[key][q] for key, q in zip(keys, cases["quantity"], strict=True)]
     out["value_consistent"] = np.nan
     return out
 

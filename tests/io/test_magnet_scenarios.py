@@ -81,6 +81,8 @@ def test_ems_car_on_flexible_spans_runs_without_touchdown(tmp_path):
     assert not res.touchdown
     run = res.runs[125.0]
     assert run.result.attrs["flexible_guideway"] == 1
+    # flexible-guideway magnet runs go through the coupled solver's nonlinear step
+    assert run.result.attrs["solver"] == "coupled"
     # the beams deflect under the magnets (about y* = 5 mm for the car's weight)
     assert 0.003 < float(run.result["deflection_m"].max()) < 0.01
     assert len(res.summary) == 2  # two magnets

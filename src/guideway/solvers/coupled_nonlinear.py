@@ -285,13 +285,15 @@ class NewtonMatrix:
     """The Newton matrix of the last step, reused while the iterations converge fast (a
     simplified Newton method: the element Jacobians change slowly from step to step); it
     is rebuilt at the next step's state when an iteration needs more than
-    ``REUSE_ITERATIONS`` iterations or the step changes."""
+    ``REUSE_ITERATIONS`` iterations or the step changes. ``last`` is the solution ``(a+,
+    e'+)`` of the last step: the next one starts from its linear extrapolation."""
 
     REUSE_ITERATIONS = 4
 
     def __init__(self) -> None:
         self.matrix: FloatArray | None = None
         self.h = 0.0
+        self.last: FloatArray | None = None
 
 
 def nonlinear_step(
@@ -348,14 +350,21 @@ def _iterate(
         return res, ev, np.concatenate([d1, v1, e1])
 
     x = np.concatenate([a, ed])
+    if newton.last is not None and newton.matrix is not None and not full:
+        x = 2.0 * x - newton.last  # linear extrapolation of the last two steps' solutions
     res, ev, _ = residual(x, full or newton.matrix is None)
+    size_before = np.inf
     for _ in range(iterations):
         if ev.jac is not None:
             newton.matrix, newton.h = _newton_matrix(system, ev.jac, h, method), h
         assert newton.matrix is not None
         dx = np.linalg.solve(newton.matrix, -res)
-        scale = np.abs(x) + _scale(system, x)
-        converged = bool(np.all(np.abs(dx) <= NEWTON_TOLERANCE * scale))
+        # the update's size in tolerances; with the rate q of the last two, what remains
+        # after it is about q / (1 - q) of it [Hairer & Wanner 1996, IV.8]
+        size = float(np.max(np.abs(dx) / (NEWTON_TOLERANCE * (np.abs(x) + _scale(system, x)))))
+        q = size / size_before
+        converged = size <= 1.0 or (0.0 < q < 0.5 and size * q / (1.0 - q) <= 1.0)
+        size_before = size
         rows = np.max(np.abs(newton.matrix), axis=1)  # the residuals' scale, row by row
         merit, lam = np.linalg.norm(res / rows), 1.0
         while True:
@@ -367,6 +376,7 @@ def _iterate(
             lam *= 0.5
         x, res, ev = x + lam * dx, res_t, ev_t
         if converged:
+            newton.last = np.concatenate([a, ed])
             return NonlinearState(dve[:n], dve[n : 2 * n], x[:n], ev.g, dve[2 * n :], x[n:],
                                   ev.phi)  # fmt: skip
     return None
@@ -414,7 +424,7 @@ def run_nonlinear(
             state = nonlinear_step(system, state, t_b, t_b - t, method, t_b - eps, newton)
             t = t_b
             gaps = system.gaps(state.d, state.v, state.e, t_b - eps)
-            if not record.add(t_b, state.d, state.v, state.e, gaps, keep=False):
+            if not record.add(t_b, state.d, state.v, state.e, gaps, False, t_b - eps):
                 return record
             state = start_state(system, state.d, state.v, state.e, t_b + eps)
             gaps = system.gaps(state.d, state.v, state.e, t_b + eps)

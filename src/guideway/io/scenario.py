@@ -619,9 +619,21 @@ class Scenario(_Strict):
 
     def design(self) -> SuspensionDesign:
         s = self.suspension
+        values = s.parameters()
+        speed_key = _field_errors("suspension", lambda: lookup(s.model)).speed_parameter
+        if speed_key is not None:  # a speed-dependent model is linearised at the run speed
+            v = self.operation.speed_m_per_s
+            given = values.setdefault(speed_key, v)
+            if given != v:
+                raise ScenarioError(
+                    f"suspension.{speed_key}", given,
+                    f"must equal operation.speed_m_per_s = {v:g}: Model {s.model} is "
+                    "linearised at the speed it runs at",
+                    f"omit suspension.{speed_key} to take the operation speed",
+                )  # fmt: skip
         return _field_errors(
             "suspension",
-            lambda: SuspensionDesign.from_parameters(s.model, s.parameters()),
+            lambda: SuspensionDesign.from_parameters(s.model, values),
         )
 
     @property
@@ -661,6 +673,16 @@ class Scenario(_Strict):
                 )
                 value = v.suspension_positions_m[index] if index is not None else exc.value
                 raise ScenarioError(key, value, exc.allowed, exc.hint) from None
+            topology = design.topology
+            if exc.field in {p.name for p in topology.design_parameters}:
+                # a design checked for the weight it carries (an EMS voltage limit, an EDS
+                # speed...), named as the user wrote it (the speed: operation's by default)
+                key = f"suspension.{exc.field}"
+                if exc.field == topology.speed_parameter and exc.field not in (
+                    self.suspension.parameters()
+                ):
+                    key = "operation.speed_m_per_s"
+                raise ScenarioError(key, exc.value, exc.allowed, exc.hint) from None
             key = _KEY_ALIASES.get(("vehicle", exc.field), exc.field)
             raise ScenarioError(f"vehicle.{key}", exc.value, exc.allowed, exc.hint) from None
         front, rear = _body_extent(car)

@@ -1,0 +1,8 @@
+"""Models: vehicles, suspensions, guideways, profiles, spectra.
+
+Importing the package registers the magnet topologies ``"EMS"`` and ``"EDS"``
+(:mod:`guideway.models.magnet_topologies`) beside the built-in Models I-IV, so every
+process that uses guideway (also a sweep's spawned workers) knows them.
+"""
+
+from guideway.models import magnet_topologies as _magnet_topologies  # noqa: F401

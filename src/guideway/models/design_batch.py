@@ -188,7 +188,11 @@ class CarBatch:
         _check("sprung_mass", m_s, m_s <= 0, "must be > 0 (kg)")
         physical = _physical(topology, _design_arrays(topology, v, size), m_s)
         n = template.n_suspensions
-        elements = {k: np.repeat((a / n)[:, None], n, axis=1) for k, a in physical.items()}
+        keep = topology.intensive_elements  # each suspension's own (a magnet's gap...)
+        elements = {
+            k: np.repeat((a if k in keep else a / n)[:, None], n, axis=1)
+            for k, a in physical.items()
+        }
         inertia = None
         if template.pitch_inertia is not None:
             inertia = template.pitch_inertia if pitch_inertia is None else pitch_inertia

@@ -408,11 +408,14 @@ class EmsSuspension:
         z_g: float,
         v_g: float,
         gap_integral_m_s: float = 0.0,
+        *,
+        limit_voltage: bool = True,
     ) -> tuple[float, float, float, float]:
         """Nonlinear magnet terms: ``(gap [m], magnet force - weight [N], di/dt [A/s],
         voltage demand [V])`` at module deviation ``z_u``, velocity ``v_u``, current and
         guideway ``z_g``, ``dz_g/dt`` (deviations from the static equilibrium) and, with
-        integral action, ``int (g - g_0) dt`` [m s]."""
+        integral action, ``int (g - g_0) dt`` [m s]. ``limit_voltage=False`` applies the
+        demand unclipped (the linearisation: the steady voltage is within the limit)."""
         g0 = self.nominal_gap_m
         gap = g0 + z_g - z_u
         gap_rate = v_g - v_u
@@ -435,7 +438,7 @@ class EmsSuspension:
             + self.current_loop_gain_v_per_a * (i_d - current_a)
             + current_a * dl_dg * gap_rate
         )
-        applied = min(max(volts, -c.voltage_limit_v), c.voltage_limit_v)
+        applied = min(max(volts, -c.voltage_limit_v), c.voltage_limit_v) if limit_voltage else volts
         di = (
             applied - self.magnet.resistance_ohm * current_a - current_a * dl_dg * gap_rate
         ) / float(self.magnet.inductance_h(g_safe))
@@ -448,7 +451,9 @@ class EmsSuspension:
         z_s, z_u, v_s, v_u, di0 = x[:5]
         integral = x[5] if x.size > 5 else 0.0
         i = self.steady_current_a + di0
-        gap, f_mag, di, _ = self.rhs_terms(z_u, v_u, i, u[0], u[1], integral)
+        # unclipped: a finite-difference step must not reach the amplifier's limit (its
+        # current-loop gain K_c can be large), the operating point is within it
+        gap, f_mag, di, _ = self.rhs_terms(z_u, v_u, i, u[0], u[1], integral, limit_voltage=False)
         f_sec = self.secondary_stiffness_n_per_m * (
             z_u - z_s
         ) + self.secondary_damping_n_s_per_m * (v_u - v_s)

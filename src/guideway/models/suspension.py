@@ -338,11 +338,13 @@ class Suspension:
         return topology.unsprung_mass(self.parameters())
 
     def share(self, n: int) -> Suspension:
-        """One of ``n`` equal shares of this total (docs/models.md §3: every element / n)."""
+        """One of ``n`` equal shares of this total (docs/models.md §3: every element / n,
+        except the topology's :attr:`~guideway.models.topologies.Topology.intensive_elements`)."""
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise GuidewayValueError("n_suspensions", n, "must be an integer >= 1")
         named = {f: getattr(self, f) / n for f in _ELEMENT_FIELDS}
-        extra = {k: v / n for k, v in self.extra.items()}
+        keep = self.topology.intensive_elements  # (a magnet's own gap, resistance...)
+        extra = {k: v if k in keep else v / n for k, v in self.extra.items()}
         return Suspension(model=self.model, **named, extra=extra)
 
     def to_design(self, sprung_mass: float) -> SuspensionDesign:

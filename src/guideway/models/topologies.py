@@ -230,6 +230,12 @@ class Topology(abc.ABC):
     magnets_on_body: bool = False
     #: why a parameter of the family's fields is absent (completes "must be 0 for Model X")
     absent_reasons: Mapping[str, str] = MappingProxyType({})
+    #: elements that are each suspension's own, not a share of a total (a magnet's gap,
+    #: resistance...): :meth:`Suspension.share` and :class:`CarBatch` keep them undivided
+    intensive_elements: frozenset[str] = frozenset()
+    #: the design parameter that is the speed of a speed-dependent linearisation (EDS); a
+    #: scenario file sets it to the operation speed (None: the model does not depend on it)
+    speed_parameter: str | None = None
 
     @property
     def structure(self) -> object:

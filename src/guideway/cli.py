@@ -649,8 +649,10 @@ def _export_sweep(store: ResultStore, spec: SweepSpec, export_dir: Path) -> None
 )
 @_clean_errors
 def report(source: Path, out_path: Path | None) -> None:
-    """Write one self-contained HTML report for SOURCE: a sweep results store, or a folder
-    written by `guideway reference` (figures embedded, no external resources)."""
+    """Write one self-contained HTML report for SOURCE: a sweep results store, a folder
+    written by `guideway run` on a [magnets] scenario (touchdowns, minimum gap, current and
+    voltage, gap exceedance), or a folder written by `guideway reference` (figures
+    embedded, no external resources)."""
     from guideway.io.html_report import write_report
 
     if out_path is not None:

@@ -4,6 +4,9 @@
   metrics, those of :meth:`guideway.io.pipeline.ScenarioResult.metrics`; failed cases
   highlighted) and figures of the main metrics against the sweep axes.
 * :func:`reference_report` — a reference-study folder (:mod:`guideway.io.reference_report`).
+* :func:`magnet_report` — a ``guideway run`` folder of a ``[magnets]`` scenario
+  (:mod:`guideway.io.magnet_report`: touchdowns, minimum gap, current and voltage, gap
+  exceedance, ride; the run's figures embedded).
 """
 
 from __future__ import annotations
@@ -17,10 +20,11 @@ from pathlib import Path
 import pandas as pd
 
 from guideway.files import write_text_atomic
+from guideway.io.magnet_report import is_magnet_run, magnet_sections
 from guideway.io.pipeline import is_headline_metric
 from guideway.io.reference_report import reference_document, render_html
 
-__all__ = ["reference_report", "sweep_label", "sweep_report", "write_report"]
+__all__ = ["magnet_report", "reference_report", "sweep_label", "sweep_report", "write_report"]
 
 _CSS = """
 body { font-family: system-ui, sans-serif; margin: 2rem auto; max-width: 1200px; color: #222; }
@@ -100,6 +104,23 @@ def reference_report(folder: str | Path, *, include: Collection[str] | None = No
     every result file in the folder.
     """
     return render_html(reference_document(folder, include=include), folder)
+
+
+def magnet_report(folder: str | Path) -> str:
+    """HTML for a folder written by ``guideway run`` on a ``[magnets]`` scenario: the
+    sections of :func:`guideway.io.magnet_report.magnet_sections` and the run's PNG
+    figures (``magnet_gaps.png``, written with ``outputs.plots``)."""
+    root = Path(folder)
+    parts = []
+    for section in magnet_sections(root):
+        parts += [f"<h2>{html.escape(section.title)}</h2>", f"<p>{html.escape(section.note)}</p>"]
+        if section.table is not None:
+            parts.append(_table(section.table, highlight=section.highlight or None))
+    figures = sorted(root.glob("magnet*.png"))
+    if figures:
+        parts.append("<h2>Figures</h2>")
+        parts += [_img(p.read_bytes(), p.name) for p in figures]
+    return _page(f"guideway magnet run: {root.resolve().name}", "".join(parts))
 
 
 _WORDS = {
@@ -189,10 +210,13 @@ def sweep_report(store_path: str | Path) -> str:
 def write_report(
     source: str | Path, out: str | Path | None = None, *, include: Collection[str] | None = None
 ) -> Path:
-    """Write ``report.html`` for a results store (``*.sqlite``) or a reference folder
-    (``include``: see :func:`reference_report`)."""
+    """Write ``report.html`` for a results store (``*.sqlite``), a magnet run folder (with
+    ``magnet_summary.csv``) or a reference folder (``include``: see :func:`reference_report`)."""
     src = Path(source)
-    if src.is_dir():
+    if src.is_dir() and is_magnet_run(src):
+        text = magnet_report(src)
+        target = Path(out) if out else src / "report.html"
+    elif src.is_dir():
         text = reference_report(src, include=include)
         target = Path(out) if out else src / "report.html"
     elif src.is_file():

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from guideway.errors import InputFileError
@@ -139,7 +140,7 @@ def _minimum_gap(s: pd.DataFrame) -> MagnetSection:
             "touchdown": s["touchdown"].astype(bool),
         }
     )
-    worst = s.loc[s["min_gap_m"].idxmin()]
+    worst = s.iloc[int(np.argmin(s["min_gap_m"].to_numpy()))]
     note = (
         f"Smallest gap {round(1e3 * worst['min_gap_m'], 6) + 0.0:.4g} mm ({worst['car']} "
         f"{worst['suspension']} at {worst['speed_m_per_s']:g} m/s, x = "

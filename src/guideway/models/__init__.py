@@ -5,4 +5,4 @@ Importing the package registers the magnet topologies ``"EMS"`` and ``"EDS"``
 process that uses guideway (also a sweep's spawned workers) knows them.
 """
 
-from guideway.models import magnet_topologies as _magnet_topologies  # noqa: F401
+import guideway.models.magnet_topologies  # noqa: F401  (registers EMS and EDS)

@@ -225,3 +225,28 @@ def test_dirac_kept_has_no_rms_where_a_damper_passes_a_step():
         ),
         rtol=1e-14,
     )
+
+
+@pytest.mark.parametrize("profile", ["step", "camber"])
+def test_exact_on_a_train_and_critically_damped_cars(profile):
+    """Repeated (defective) poles at zeta = 1 and a two-car train (inputs of both cars)."""
+    critical = gw.SuspensionDesign(
+        model=gw.SuspensionModel.IV, f_s_hz=1.0, f_u_hz=5.0, zeta_s=1.0, zeta_u=1.0,
+        zeta_a=0.0, mass_ratio=0.25,
+    )  # fmt: skip
+    car = NMI92_GEOMETRIES[2].car(critical)
+    heave = gw.Car.heave_model(
+        design=gw.SuspensionDesign(model=gw.SuspensionModel.I, f_s_hz=1.0, zeta_s=1.0),
+        sprung_mass=3e4,
+    )
+    train = gw.Train(cars=(car, car), car_positions_m=(0.0, -27.0))
+    p = PROFILES[profile]
+    for vehicle in (heave, train):
+        exact = PeriodicSteadyStateSolver(method="exact").solve(
+            vehicle, profile=p, speed_m_per_s=97.0
+        )
+        harmonic = PeriodicSteadyStateSolver(
+            method="harmonic", rtol=1e-9, max_harmonics=2**20
+        ).solve(vehicle, profile=p, speed_m_per_s=97.0)
+        a, b = _flat(exact.rms), _flat(harmonic.rms)
+        np.testing.assert_allclose(a, b, rtol=HARMONIC_RTOL, atol=1e-14 * np.abs(b).max())

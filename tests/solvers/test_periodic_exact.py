@@ -54,6 +54,10 @@ PROFILES = {
 }
 #: stated agreement with the harmonic sum converged to rtol 1e-9 (observed <= 1e-9)
 HARMONIC_RTOL = 1e-8
+PADDED = gw.Car.with_equal_shares(
+    design=DESIGNS["IV"], sprung_mass=4e4, positions_m=[10.0, -10.0], pitch_inertia=1.2e6,
+    pad_length_m=3.75,
+)  # fmt: skip
 
 
 def _flat(rms) -> np.ndarray:
@@ -193,15 +197,7 @@ def test_method_choice_and_refusals():
         assert auto.solve(car, profile=other, speed_m_per_s=V).method == "harmonic"
         with pytest.raises(GuidewayValueError, match=r"method.*piecewise-polynomial"):
             PeriodicSteadyStateSolver(method="exact").solve(car, profile=other, speed_m_per_s=V)
-    padded = gw.Car.with_equal_shares(
-        design=DESIGNS["IV"], sprung_mass=4e4, positions_m=[10.0, -10.0], pitch_inertia=1.2e6,
-        pad_length_m=3.75,
-    )  # fmt: skip
-    assert auto.solve(padded, profile=StepProfile(), speed_m_per_s=V).method == "harmonic"
-    with pytest.raises(GuidewayValueError, match="point contacts"):
-        PeriodicSteadyStateSolver(method="exact").solve(
-            padded, profile=StepProfile(), speed_m_per_s=V
-        )
+    assert auto.solve(PADDED, profile=StepProfile(), speed_m_per_s=V).method == "exact"
     with pytest.raises(GuidewayValueError, match=r"method.*'auto', 'exact' or 'harmonic'"):
         PeriodicSteadyStateSolver(method="exakt")  # type: ignore[arg-type]
 
@@ -250,3 +246,34 @@ def test_exact_on_a_train_and_critically_damped_cars(profile):
         ).solve(vehicle, profile=p, speed_m_per_s=97.0)
         a, b = _flat(exact.rms), _flat(harmonic.rms)
         np.testing.assert_allclose(a, b, rtol=HARMONIC_RTOL, atol=1e-14 * np.abs(b).max())
+
+
+@pytest.mark.parametrize("profile", ["step", "ramp", "camber", "step+camber"])
+def test_exact_with_pads_equals_the_harmonic_sum(profile):
+    """A pad sees the box average of the profile (the frequency domain's sinc filter)."""
+    p = PROFILES[profile]
+    exact = PeriodicSteadyStateSolver(method="exact").solve(PADDED, profile=p, speed_m_per_s=V)
+    harmonic = PeriodicSteadyStateSolver(method="harmonic", rtol=1e-9, max_harmonics=2**20).solve(
+        PADDED, profile=p, speed_m_per_s=V
+    )
+    np.testing.assert_allclose(_flat(exact.rms), _flat(harmonic.rms), rtol=HARMONIC_RTOL)
+
+
+@pytest.mark.parametrize("length", [0.5, 3.75, 60.0])
+@pytest.mark.parametrize("profile", ["step", "ramp", "camber", "step+camber"])
+def test_box_average_has_the_sinc_filtered_fourier_coefficients(profile, length):
+    p = PROFILES[profile]
+    average = polynomial_pieces(p).box_average(length)
+    assert average.degree == polynomial_pieces(p).degree + 1
+    k = np.arange(1, 40)
+    scale = np.max(np.abs(p.elevation(np.linspace(0.0, p.period_m, 1001))))
+    np.testing.assert_allclose(
+        _fourier_of_pieces(average, k),
+        p.fourier(k) * np.sinc(k * length / p.period_m),
+        atol=1e-12 * scale,
+    )
+    x = np.linspace(-p.period_m, 2 * p.period_m, 301) + 0.013  # direct quadrature of the window
+    nodes, weights = np.polynomial.legendre.leggauss(2000)
+    window = x[:, None] + 0.5 * length * nodes[None, :]
+    direct = 0.5 * (p.elevation(window) @ weights)
+    np.testing.assert_allclose(average(x), direct, atol=2e-3 * scale)

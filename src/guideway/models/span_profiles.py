@@ -130,6 +130,41 @@ class PiecewisePolynomial:
         """``z(x)`` (right limits at the breaks)."""
         return np.asarray(self.taylor(x_m)[..., 0], dtype=float)
 
+    def integral(self, x_m: npt.ArrayLike) -> FloatArray:
+        """``int_0^x z dx'`` for any ``x`` (whole periods add ``int_0^P z``)."""
+        x = np.asarray(x_m, dtype=float)
+        period, breaks, coeffs = self.period_m, self.breaks_m, self.coefficients
+        turns = np.floor(x / period)
+        xm = x - turns * period
+        powers = np.arange(self.degree + 1) + 1.0
+        per_piece = (coeffs * np.diff(breaks)[:, None] ** powers / powers).sum(axis=1)
+        cumulative = np.concatenate([[0.0], np.cumsum(per_piece)])
+        piece = np.clip(np.searchsorted(breaks, xm, side="right") - 1, 0, breaks.size - 2)
+        delta = (xm - breaks[piece])[..., None]
+        inside = (coeffs[piece] * delta**powers / powers).sum(axis=-1)
+        return np.asarray(turns * cumulative[-1] + cumulative[piece] + inside, dtype=float)
+
+    def box_average(self, length_m: float) -> PiecewisePolynomial:
+        """``(1/L) int_{x-L/2}^{x+L/2} z`` (what a pad of length ``L`` sees): one degree more,
+        breaks at every break ``+-L/2``. On each piece from ``x_0`` its coefficients are the
+        window integral and ``(t_r(x_0 + L/2) - t_r(x_0 - L/2)) / (L (r + 1))``."""
+        length = check_positive("pad_length_m", length_m)
+        period = self.period_m
+        ends = np.concatenate(
+            [self.breaks_m[:-1] - 0.5 * length, self.breaks_m[:-1] + 0.5 * length]
+        )
+        breaks = np.unique(np.append(np.mod(ends, period), 0.0))
+        breaks = breaks[np.append(True, np.diff(breaks) > 1e-10 * period)]
+        breaks = breaks[breaks < period * (1.0 - 1e-10)]
+        x0 = breaks
+        coeffs = np.zeros((x0.size, self.degree + 2))
+        coeffs[:, 0] = (
+            self.integral(x0 + 0.5 * length) - self.integral(x0 - 0.5 * length)
+        ) / length
+        rises = self.taylor(x0 + 0.5 * length) - self.taylor(x0 - 0.5 * length)
+        coeffs[:, 1:] = rises / (length * np.arange(1, self.degree + 2))
+        return PiecewisePolynomial(np.append(x0, period), coeffs)
+
     def tiled(self, period_m: float) -> PiecewisePolynomial:
         """The same function over ``period_m``, a whole multiple of this period."""
         reps = round(period_m / self.period_m)

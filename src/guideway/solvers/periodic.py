@@ -1,9 +1,9 @@
 """Periodic steady state on a span-periodic guideway: exact per-piece solution or harmonic sum.
 
 ``PeriodicSteadyStateSolver(method="auto")`` (the default) solves piecewise-polynomial
-profiles (steps, ramps, the parabolic camber and their sums) met by point contacts exactly,
-piece by piece with the matrix exponential (:mod:`guideway.solvers.periodic_exact`), and
-every other profile (a sine camber, sinusoids, pads) by the converged harmonic sum below;
+profiles (steps, ramps, the parabolic camber and their sums; point contacts or pads)
+exactly, piece by piece with the matrix exponential (:mod:`guideway.solvers.periodic_exact`),
+and every other profile (a sine camber, sinusoids) by the converged harmonic sum below;
 ``method="exact"`` or ``"harmonic"`` forces one (the harmonic sum is the exact method's
 independent check in the tests).
 
@@ -197,7 +197,7 @@ class PeriodicSteadyStateSolver:
     ----------
     method
         ``"auto"``: the exact per-piece solution where it applies (piecewise-polynomial
-        profile, point contacts), else the harmonic sum; ``"exact"`` (refuses a profile or
+        profile), else the harmonic sum; ``"exact"`` (refuses a profile or
         vehicle it does not apply to, naming why) or ``"harmonic"``.
     rtol
         Convergence criterion on every mean square between harmonic doublings.

@@ -2,9 +2,11 @@
 
 Steps, pier ramps, the parabolic camber and their superpositions are piecewise polynomials
 (:class:`~guideway.models.span_profiles.PiecewisePolynomial`). Passed at speed ``v`` by
-point contacts at train positions ``X_i``, every suspension input ``u_i(t) = z(v t + X_i)``
-is a polynomial on each of the ``n`` pieces ``[tau_k, tau_k + h_k)`` between the times any
-input meets a break, ``u(tau_k + s) = alpha_k c(s)``, ``c(s) = (1, s, .., s^d)``.
+suspensions at train positions ``X_i``, every input ``u_i(t) = z(v t + X_i)`` (a pad of
+length ``L``: the box average of ``z`` over the pad, a piecewise polynomial of one degree
+more with breaks ``L/2`` either side of each break of ``z``) is a polynomial on each of the
+``n`` pieces ``[tau_k, tau_k + h_k)`` between the times any input meets a break,
+``u(tau_k + s) = alpha_k c(s)``, ``c(s) = (1, s, .., s^d)``.
 
 In the momentum states of :func:`~guideway.models.linear_system.momentum_state_space`
 (``x' = A x + B u``, ``y = C x + D u + E u'_reg``; ``x`` is continuous across a step of
@@ -53,8 +55,6 @@ def exact_applies(model: LinearModel, profile: object) -> str | None:
     """Why the exact method does not apply to ``profile`` for ``model``, or None if it does."""
     if polynomial_pieces(profile) is None:
         return "needs a piecewise-polynomial profile (steps, ramps, parabolic camber)"
-    if np.any(model.pad_lengths_m != 0.0):
-        return "needs point contacts (every pad_length_m = 0)"
     return None
 
 
@@ -82,19 +82,32 @@ def momentum_matrices(model: LinearModel) -> tuple[FloatArray, ...]:
 
 
 def input_pieces(
-    pieces: PiecewisePolynomial, speed: float, positions_m: FloatArray
+    pieces: PiecewisePolynomial,
+    speed: float,
+    positions_m: FloatArray,
+    pad_lengths_m: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Piece starts ``tau`` (n + 1, from 0 to ``T``) [s] and input polynomials ``alpha``
-    (n, m, d + 1): ``u_i(tau_k + s) = sum_r alpha[k, i, r] s^r``."""
+    (n, m, d + 1): ``u_i(tau_k + s) = sum_r alpha[k, i, r] s^r``; a suspension with a pad
+    sees the pad average (:meth:`PiecewisePolynomial.box_average`, the frequency domain's
+    ``sinc`` filter)."""
+    pads = np.zeros(positions_m.shape) if pad_lengths_m is None else pad_lengths_m
+    seen = {float(p): pieces if p == 0.0 else pieces.box_average(float(p)) for p in set(pads)}
+    each = [seen[float(p)] for p in pads]
     period_m = pieces.period_m
     period = period_m / speed
-    starts = np.mod(pieces.breaks_m[:-1][None, :] - positions_m[:, None], period_m) / speed
-    tau = np.unique(np.concatenate([[0.0, period], starts.ravel()]))
+    starts = [
+        np.mod(e.breaks_m[:-1] - x, period_m) / speed
+        for e, x in zip(each, positions_m, strict=True)
+    ]
+    tau = np.unique(np.concatenate([[0.0, period], *starts]))
     tau = tau[np.append(np.diff(tau) > 1e-10 * period, True)]  # coincident breaks: one
     tau[-1] = period
-    x = speed * tau[:-1, None] + positions_m[None, :]
-    alpha = pieces.taylor(x) * speed ** np.arange(pieces.degree + 1)  # d/dx -> d/dt
-    return tau, alpha
+    degree = max(e.degree for e in each)
+    alpha = np.zeros((tau.size - 1, positions_m.size, degree + 1))
+    for i, (e, x) in enumerate(zip(each, positions_m, strict=True)):
+        alpha[:, i, : e.degree + 1] = e.taylor(speed * tau[:-1] + x)
+    return tau, alpha * speed ** np.arange(degree + 1)  # d/dx -> d/dt
 
 
 def exact_mean_squares(
@@ -102,7 +115,7 @@ def exact_mean_squares(
 ) -> FloatArray:
     """Mean square over one period (B, p) of every output, exactly (module docstring)."""
     a, b_in, c_out, d_out, e_out = _balanced(*momentum_matrices(model))
-    tau, alpha = input_pieces(pieces, speed, model.input_positions_m)
+    tau, alpha = input_pieces(pieces, speed, model.input_positions_m, model.pad_lengths_m)
     if not exclude_impulse:
         _refuse_impulses(e_out, alpha, np.diff(tau), model)
     h = np.diff(tau)  # (n,)

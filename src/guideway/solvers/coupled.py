@@ -46,10 +46,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+import pandas as pd
 import xarray as xr
 
 from guideway.errors import GuidewayValueError, SolverError, check_in_range, check_positive
@@ -58,6 +59,8 @@ from guideway.models.equations import LinearModel, assemble
 from guideway.models.linear_system import vehicle_poles
 from guideway.models.profiles import GuidewayProfile
 from guideway.models.vehicle import Car, Train, as_train
+from guideway.solvers.coupled_batch import RunPlan as _RunPlan
+from guideway.solvers.coupled_batch import run_compiled
 from guideway.solvers.coupled_record import CoupledWindow, RunAccumulator
 from guideway.solvers.coupled_stepper import (
     AlphaMethod,
@@ -65,37 +68,20 @@ from guideway.solvers.coupled_stepper import (
     initial_state,
     input_breaks,
     step_chunk,
-    step_chunk_compiled,
 )
 from guideway.solvers.coupled_system import CoupledSystem, static_reactions
 from guideway.solvers.results import ResultAccessors, history_psd
 
 __all__ = [
-    "CoupledResponse", "CoupledSolver", "CoupledWindow", "default_time_step", "static_reactions",
+    "CoupledBatchResponse", "CoupledCase", "CoupledResponse", "CoupledSolver", "CoupledWindow",
+    "default_time_step", "static_reactions",
 ]  # fmt: skip
 
 FloatArray = npt.NDArray[np.floating[Any]]
 
 _CHUNK = 256
-#: sample times per chunk of the compiled stepper (memory per chunk: O(chunk x states))
-_CHUNK_COMPILED = 1024
-#: the steppers of ``CoupledSolver(engine=...)``
-_ENGINES = {"compiled": (step_chunk_compiled, _CHUNK_COMPILED), "numpy": (step_chunk, _CHUNK)}
-
-
-class _RunPlan(NamedTuple):
-    """The times of a run: step, number of steps, duration and the RMS windows [s]."""
-
-    dt: float
-    n_steps: int
-    duration_s: float
-    windows_s: list[tuple[float, float]]
-
-    def times_of(self, i: npt.NDArray[np.intp]) -> FloatArray:
-        """Sample times: ``i dt``, the last one ``duration`` (a shortened final step)."""
-        return np.where(
-            i == self.n_steps, self.duration_s, np.minimum(i * self.dt, self.duration_s)
-        )
+#: the engines of ``CoupledSolver(engine=...)``
+_ENGINES = ("compiled", "numpy")
 
 
 class _WithPrecamber:
@@ -174,6 +160,77 @@ class CoupledResponse(ResultAccessors):
         return history_psd(outputs)
 
 
+def _response(acc: RunAccumulator, plan: _RunPlan) -> CoupledResponse:
+    """The :class:`CoupledResponse` of a finished run."""
+    rms, peaks = acc.window_datasets(0)
+    max_d, max_m = acc.maxima()
+    return CoupledResponse(
+        rms=rms, peak=peaks, max_deflection_m=max_d, max_moment_n_m=max_m,
+        window_s=plan.windows_s[0], time_step_s=plan.dt,
+        history=acc.history(plan.duration_s, plan.dt), duration_s=plan.duration_s,
+        windows=tuple(acc.window(i) for i in range(1, len(plan.windows_s))),
+    )  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
+class CoupledCase:
+    """One case of :meth:`CoupledSolver.solve_batch`: the arguments of
+    :meth:`CoupledSolver.solve` (speed [m/s], run-in [m], duration [s], windows [s])."""
+
+    vehicle: Car | Train
+    guideway: Guideway
+    speed_m_per_s: float
+    run_in_m: float | None = None
+    duration_s: float | None = None
+    window_s: tuple[float, float] | None = None
+    irregularity: GuidewayProfile | None = None
+    windows_s: tuple[tuple[float, float], ...] = ()
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class CoupledBatchResponse:
+    """Results of :meth:`CoupledSolver.solve_batch`, labelled by a ``case`` dimension.
+
+    Attributes
+    ----------
+    rms, peak
+        RMS and largest ``|y|`` of every vehicle output over each case's ``window_s``
+        (dims ``case`` and the outputs' own).
+    max_deflection_m, max_moment_n_m
+        Largest midspan deflection [m, down] and sagging moment [N m] over each run (dims
+        ``case, midspan``).
+    responses
+        The :class:`CoupledResponse` of every case, in order (windows, histories).
+    """
+
+    rms: xr.Dataset
+    peak: xr.Dataset
+    max_deflection_m: xr.DataArray
+    max_moment_n_m: xr.DataArray
+    responses: tuple[CoupledResponse, ...]
+
+    @classmethod
+    def of(cls, responses: tuple[CoupledResponse, ...], labels: list[Any]) -> CoupledBatchResponse:
+        """The responses stacked along ``case`` (labels ``labels``)."""
+        case = pd.Index(labels, name="case")
+
+        def stack(objs: list[Any]) -> Any:
+            return xr.concat(objs, dim=case, coords="minimal", compat="override",
+                             combine_attrs="drop_conflicts")  # fmt: skip
+
+        return cls(
+            rms=stack([r.rms for r in responses]), peak=stack([r.peak for r in responses]),
+            max_deflection_m=stack([r.max_deflection_m for r in responses]),
+            max_moment_n_m=stack([r.max_moment_n_m for r in responses]), responses=responses,
+        )  # fmt: skip
+
+    def __len__(self) -> int:
+        return len(self.responses)
+
+    def __getitem__(self, index: int) -> CoupledResponse:
+        return self.responses[index]
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
 class CoupledSolver:
     """Coupled time integration (see the module docstring).
@@ -237,25 +294,65 @@ class CoupledSolver:
         the metrics of more windows (:attr:`CoupledResponse.windows`). ``irregularity`` is any
         profile with ``elevation(x)`` and ``gradient(x)`` added to the guideway.
         """
-        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        case = CoupledCase(
+            vehicle=vehicle, guideway=guideway, speed_m_per_s=speed_m_per_s, run_in_m=run_in_m,
+            duration_s=duration_s, window_s=window_s, irregularity=irregularity,
+            windows_s=tuple(windows_s),
+        )  # fmt: skip
+        system, plan = self._prepare(case)
+        return _response(self._run(system, plan), plan)
+
+    def solve_batch(
+        self, cases: Sequence[CoupledCase], *, labels: Sequence[Any] | None = None
+    ) -> CoupledBatchResponse:
+        """Run every case (the arguments of :meth:`solve` each) and label the results by a
+        ``case`` dimension (``labels``, default ``0 .. n - 1``).
+
+        With the compiled engine, cases sharing a structure (the same vehicle layout and
+        guideway layout: degrees of freedom, suspensions, outputs, beams and modes per beam;
+        speeds, spans, designs, windows and irregularities may differ) are stepped together:
+        one compiled call per chunk of 1,024 samples advances every case
+        (:mod:`guideway.solvers.coupled_batch`); each case keeps its own step, kinks and
+        windows, so its results are those of :meth:`solve` (equal to rounding). Memory
+        without histories: O(cases x unknowns), independent of the steps."""
+        cases = list(cases)
+        if not cases:
+            raise GuidewayValueError("cases", cases, "needs at least one CoupledCase")
+        for i, case in enumerate(cases):
+            if not isinstance(case, CoupledCase):
+                raise GuidewayValueError(f"cases[{i}]", case, "must be a CoupledCase")
+        names = list(range(len(cases))) if labels is None else list(labels)
+        if len(names) != len(cases) or len(set(names)) != len(names):
+            raise GuidewayValueError(
+                "labels", labels, f"needs {len(cases)} distinct labels, one per case"
+            )
+        prepared = [self._prepare(case) for case in cases]
+        method = AlphaMethod.from_spectral_radius(self.spectral_radius)
+        if self.engine == "compiled":
+            accs = run_compiled([s for s, _ in prepared], [p for _, p in prepared], method,
+                                self.store_history)  # fmt: skip
+        else:
+            accs = [self._run(system, plan) for system, plan in prepared]
+        responses = tuple(
+            _response(acc, plan) for acc, (_, plan) in zip(accs, prepared, strict=True)
+        )
+        return CoupledBatchResponse.of(responses, names)
+
+    def _prepare(self, case: CoupledCase) -> tuple[CoupledSystem, _RunPlan]:
+        """The system and the plan of one case."""
+        speed = check_positive("speed_m_per_s", case.speed_m_per_s)
+        guideway, irregularity = case.guideway, case.irregularity
         if guideway.precamber_m != 0.0:
             irregularity = _WithPrecamber(guideway, irregularity)
-        model = assemble(as_train(vehicle), points_m=self.points_m)
-        origin0, duration = _start_and_duration(model, guideway, speed, run_in_m, duration_s)
+        model = assemble(as_train(case.vehicle), points_m=self.points_m)
+        origin0, duration = _start_and_duration(
+            model, guideway, speed, case.run_in_m, case.duration_s
+        )
         system = CoupledSystem.build(
             model, guideway, speed_m_per_s=speed, origin0_m=origin0, irregularity=irregularity,
             coupling=self.coupling, standard_gravity=self.standard_gravity,
         )  # fmt: skip
-        plan = self._plan(system, duration, window_s, windows_s)
-        acc = self._run(system, plan)
-        rms, peaks = acc.window_datasets(0)
-        max_d, max_m = acc.maxima()
-        return CoupledResponse(
-            rms=rms, peak=peaks, max_deflection_m=max_d, max_moment_n_m=max_m,
-            window_s=plan.windows_s[0], time_step_s=plan.dt,
-            history=acc.history(duration, plan.dt), duration_s=duration,
-            windows=tuple(acc.window(i) for i in range(1, len(plan.windows_s))),
-        )  # fmt: skip
+        return system, self._plan(system, duration, case.window_s, case.windows_s)
 
     def _plan(
         self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None,
@@ -282,6 +379,9 @@ class CoupledSolver:
 
     def _run(self, system: CoupledSystem, plan: _RunPlan) -> RunAccumulator:
         """Step the run chunk by chunk, each chunk's samples into the accumulator."""
+        method = AlphaMethod.from_spectral_radius(self.spectral_radius)
+        if self.engine == "compiled":
+            return run_compiled([system], [plan], method, self.store_history)[0]
         acc = RunAccumulator(system, plan.windows_s, self.store_history)
         state, first = initial_state(system)
         acc.add(first.t, system.outputs(first.d, first.v, first.qdd, first.ops))
@@ -291,13 +391,11 @@ class CoupledSolver:
             system.irregularity, system.guideway, system.model.input_positions_m,
             system.model.pad_lengths_m, system.origin0_m, system.speed_m_per_s, plan.duration_s,
         )  # fmt: skip
-        method = AlphaMethod.from_spectral_radius(self.spectral_radius)
-        stepper, chunk = _ENGINES[self.engine]
-        for c0 in range(1, plan.n_steps + 1, chunk):
-            idx = np.arange(c0, min(c0 + chunk, plan.n_steps + 1))
+        for c0 in range(1, plan.n_steps + 1, _CHUNK):
+            idx = np.arange(c0, min(c0 + _CHUNK, plan.n_steps + 1))
             t_before = float(plan.times_of(idx[:1] - 1)[0])
             tc, is_break = chunk_times(plan.times_of(idx), t_before, breaks, plan.dt)
-            state, out = stepper(system, state, tc, is_break, t_before, plan.dt, method)
+            state, out = step_chunk(system, state, tc, is_break, t_before, plan.dt, method)
             acc.add(out.t, system.outputs(out.d, out.v, out.qdd, out.ops))
         return acc
 

@@ -104,6 +104,12 @@ class RunAccumulator:
         if self._history is not None:
             self._history.append((t, samples))
 
+    def keep(self, t: FloatArray, samples: Samples) -> None:
+        """Keep samples in the history only (their metrics are accumulated elsewhere: the
+        compiled runs of :mod:`guideway.solvers.coupled_batch`)."""
+        if self._history is not None:
+            self._history.append((t, samples))
+
     def window_datasets(self, index: int = 0) -> tuple[xr.Dataset, xr.Dataset]:
         """RMS and peak datasets of window ``index``."""
         model, stats = self.system.model, self.windows[index]

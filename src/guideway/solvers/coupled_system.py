@@ -168,9 +168,9 @@ class CoupledSystem:
                 sl = slice(j * nm, (j + 1) * nm)
                 p[:, sl, cols] = np.moveaxis(modes.pad_average(x[:, cols] - x0, pad), 0, 1)
                 dp[:, sl, cols] = np.moveaxis(modes.pad_slope(x[:, cols] - x0, pad), 0, 1)
-        return Operators(p, dp, *self._irregularity_inputs(t))
+        return Operators(p, dp, *self.irregularity_inputs(t))
 
-    def _irregularity_inputs(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def irregularity_inputs(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``z, v z'`` under the pads (pad-averaged, as on a rigid guideway) ``(T, m)``."""
         if self.irregularity is None:
             zero = np.zeros((t.size, self.model.input_positions_m.size))
@@ -202,7 +202,7 @@ class CoupledSystem:
             phi[where], dphi[where] = average.T, slope.T
         valid = on & (np.any(phi != 0.0, axis=-1) | np.any(dphi != 0.0, axis=-1))
         phi[~valid], dphi[~valid] = 0.0, 0.0
-        return PadOperators(np.where(valid, beam, -1), phi, dphi, *self._irregularity_inputs(t))
+        return PadOperators(np.where(valid, beam, -1), phi, dphi, *self.irregularity_inputs(t))
 
     def reduced(
         self, rows: IntArray, ops: Operators

@@ -11,7 +11,13 @@ Both are timed after a warm-up run of each on one span (one-time costs such as t
 imports of the first labelled result are not the solver's). ``--repeat N`` times each N
 times and prints every ratio (the machine may be shared: compare runs made back to back).
 
-Run: ``python benchmarks/bench_coupled.py [--spans 10]``
+Batched case (``--batch N``, default 8; 0 skips it): N crossings of the same car and chain
+at speeds from 100 to 135 m/s, run one by one (``solve``) and as one
+``CoupledSolver.solve_batch``: cases per second both ways, and the largest difference of
+the two (RMS, peaks, largest deflections, relative to each quantity's largest value),
+which must stay within 1e-12.
+
+Run: ``python benchmarks/bench_coupled.py [--spans 10] [--repeat 3] [--batch 8]``
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from guideway.models.parameter_sets import (
     nmi92_flex_car,
     nmi92_flex_design,
 )
-from guideway.solvers.coupled import CoupledSolver, static_reactions
+from guideway.solvers.coupled import CoupledCase, CoupledSolver, static_reactions
 from guideway.studies.flexible import span_for
 
 V = 125.0
@@ -102,10 +108,42 @@ def reference_peaks(
     }
 
 
+def batched(car, guideway: Guideway, n_cases: int, repeat: int) -> None:
+    """Cases per second one by one and batched, and their agreement (module docstring)."""
+    solver = CoupledSolver(store_history=False, standard_gravity=G)
+    speeds = np.linspace(100.0, 135.0, n_cases)
+    cases = [CoupledCase(vehicle=car, guideway=guideway, speed_m_per_s=v) for v in speeds]
+    solver.solve_batch(cases[:2])  # warm-up (not timed)
+    one_by_one, together = [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        singles = [solver.solve(car, guideway, speed_m_per_s=v) for v in speeds]
+        one_by_one.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        batch = solver.solve_batch(cases)
+        together.append(time.perf_counter() - t0)
+    worst = 0.0
+    for i, single in enumerate(singles):
+        pairs = [(single.max_deflection_m.values, batch.max_deflection_m.values[i])]
+        for name in single.rms.data_vars:
+            pairs.append((single.rms[name].values, batch.rms[name].values[i]))
+            pairs.append((single.peak[name].values, batch.peak[name].values[i]))
+        for a, b in pairs:
+            worst = max(worst, float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300)))
+    rate_one, rate_batch = n_cases / min(one_by_one), n_cases / min(together)
+    print(f"batch of {n_cases} speeds (100-135 m/s), metrics only:")
+    print(f"  one by one (solve)   : {rate_one:8.1f} cases/s")
+    print(f"  batched (solve_batch): {rate_batch:8.1f} cases/s ({rate_batch / rate_one:.2f}x)")
+    print(f"  batch vs one by one  : max difference {worst:.2e} of each quantity's largest value")
+    if worst > 1e-12:
+        raise SystemExit("batched results differ from the single runs by more than 1e-12")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--spans", type=int, default=10)
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--batch", type=int, default=8)
     args = parser.parse_args()
     car = nmi92_flex_car(nmi92_flex_design("II", 3.5))
     span = span_for(0.005, 9.4)
@@ -150,6 +188,8 @@ def main() -> None:
         print(f"  {key:18s}: max relative difference {rel:.2e}")
     if worst > 1e-3:
         raise SystemExit("peak values differ by more than 1e-3")
+    if args.batch > 0:
+        batched(car, guideway, args.batch, args.repeat)
 
 
 if __name__ == "__main__":

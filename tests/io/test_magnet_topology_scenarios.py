@@ -250,3 +250,47 @@ def test_bad_magnet_input_in_a_scenario_names_the_key(tmp_path, text, key, messa
     assert result.exit_code != 0
     assert f"{key} = " in result.output, result.output
     assert message in result.output, result.output
+
+
+EMS_GAINS = """
+[suspension]
+model = "EMS"
+f_s_hz = 1.0
+zeta_s = 0.25
+mass_ratio = 0.25
+force_constant_n_m2_per_a2 = 0.0422
+resistance_ohm = 1.0
+nominal_gap_m = 0.012
+voltage_limit_v = 400.0
+gap_gain_a_per_m = 4500.0
+gap_rate_gain_a_s_per_m = 60.0
+velocity_gain_a_s_per_m = 60.0
+""" + COMMON.split("[[profile]]")[0]
+
+
+def test_an_ems_scenario_given_by_its_gains_runs_each_magnets_linearisation(tmp_path):
+    from guideway.models.magnets import EmsGapController, EmsMagnet, EmsSuspension
+
+    m_s = M_S / 2
+    k_s = (2 * math.pi) ** 2 * m_s
+    one = EmsSuspension(
+        magnet=EmsMagnet(force_constant_n_m2_per_a2=0.0211, resistance_ohm=1.0),
+        controller=EmsGapController(
+            gap_gain_a_per_m=4500.0, gap_rate_gain_a_s_per_m=60.0, velocity_gain_a_s_per_m=60.0,
+            voltage_limit_v=400.0,
+        ),
+        nominal_gap_m=0.012, sprung_mass_kg=m_s, magnet_mass_kg=m_s / 3,
+        secondary_stiffness_n_per_m=k_s, secondary_damping_n_s_per_m=0.5 * math.sqrt(k_s * m_s),
+    ).equivalent_suspension()  # fmt: skip
+    mounts = tuple(gw.SuspensionMount(position_m=x, suspension=one) for x in (10.0, -10.0))
+    car = gw.Car(sprung_mass=M_S, mounts=mounts, pitch_inertia=PITCH)
+    files = _run(tmp_path, "gains", EMS_GAINS + ROUGHNESS)
+    rough = gw.RandomRoughness(roughness_coefficient=6.1e-8)
+    random = RandomResponseSolver().solve(car, speed_m_per_s=SPEED, roughness=rough).rms
+    got = _acceleration(files["rms_random"])
+    np.testing.assert_allclose(got, random.acceleration.values.ravel(), rtol=1e-12)
+    bad = EMS_GAINS.replace("gap_gain_a_per_m = 4500.0", "gap_gain_a_per_m = 1500.0")
+    result, _ = _invoke(tmp_path, "bad", bad + ROUGHNESS, "run", "--out", str(tmp_path / "o"))
+    assert result.exit_code != 0
+    assert "suspension.gap_gain_a_per_m = 1500.0" in result.output
+    assert "closed-loop eigenvalues" in result.output

@@ -21,6 +21,7 @@ from guideway.models.magnets import (
     GRAVITY_M_S2,
     EdsLevitation,
     EdsSuspension,
+    EmsGapController,
     EmsMagnet,
     EmsSuspension,
 )
@@ -241,3 +242,70 @@ def test_the_voltage_refusal_gives_each_magnets_steady_voltage_as_the_minimum():
         _car("EMS", {**EMS, "voltage_limit_v": 0.9 * needed})
     assert f"voltage_limit_v >= {needed:.6g} V" in str(info.value)
     _car("EMS", {**EMS, "voltage_limit_v": 1.001 * needed})  # just enough: accepted
+
+
+GAINS = dict(gap_gain_a_per_m=4500.0, gap_rate_gain_a_s_per_m=60.0, velocity_gain_a_s_per_m=60.0)
+EMS_BY_GAINS = {
+    **{k: v for k, v in EMS.items() if k not in ("f_u_hz", "zeta_u", "zeta_a")},
+    **GAINS,
+}
+
+
+def _ems_gains_by_hand(gap_m: float = 0.01) -> EmsSuspension:
+    """One of the two magnets with the given gains (no tuning)."""
+    m_s = M_S / 2
+    k_s = (2 * math.pi * 1.0) ** 2 * m_s
+    return EmsSuspension(
+        magnet=EmsMagnet(force_constant_n_m2_per_a2=K_MAGNET, resistance_ohm=1.0),
+        controller=EmsGapController(**GAINS, voltage_limit_v=400.0),
+        nominal_gap_m=gap_m, sprung_mass_kg=m_s, magnet_mass_kg=0.25 / 0.75 * m_s,
+        secondary_stiffness_n_per_m=k_s, secondary_damping_n_s_per_m=0.5 * math.sqrt(k_s * m_s),
+    )  # fmt: skip
+
+
+def test_ems_given_by_its_gains_stamps_the_linearisation_at_its_gap():
+    for gap in (0.008, 0.01, 0.012):
+        ours = _car("EMS", {**EMS_BY_GAINS, "nominal_gap_m": gap})
+        one = _ems_gains_by_hand(gap)
+        _same_matrices(ours, _by_hand(one.equivalent_suspension()))
+        # K_u = F_i k_p + F_g with F_i = 2 F_0 / i_0, F_g = -2 F_0 / g_0 (unsaturated)
+        f0, i0 = one.weight_n, one.steady_current_a
+        k_u = 2 * f0 / i0 * GAINS["gap_gain_a_per_m"] - 2 * f0 / gap
+        assert ours.mounts[0].suspension.magnetic_stiffness == pytest.approx(k_u, rel=1e-12)
+    stiff = [
+        _car("EMS", {**EMS_BY_GAINS, "nominal_gap_m": g}).mounts[0].suspension.magnetic_stiffness
+        for g in (0.008, 0.012)
+    ]
+    assert stiff[0] != pytest.approx(stiff[1], rel=1e-3)  # the magnet now sets the response
+    design = gw.SuspensionDesign.from_parameters("EMS", EMS_BY_GAINS)
+    assert design.f_u_hz is None
+    back = design.to_physical(M_S).to_design(M_S).parameters()
+    assert back.keys() == design.parameters().keys()
+    assert back["f_u_hz"] is None
+    for name, value in design.parameters().items():
+        if value is not None:
+            assert back[name] == pytest.approx(value, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "message"),
+    [
+        ({"gap_gain_a_per_m": 1500.0}, "gap_gain_a_per_m", r"must exceed .* A/m; closed-loop eigen"),
+        ({"f_u_hz": 3.5}, "f_u_hz", "must be unset when the gains are given"),
+        ({"zeta_u": 0.2}, "zeta_u", "must be 0 when the gains are given"),
+    ],
+)  # fmt: skip
+def test_bad_ems_gains_are_refused_naming_the_field(change, field, message):
+    with pytest.raises(gw.GuidewayValueError, match=message) as info:
+        _car("EMS", {**EMS_BY_GAINS, **change})
+    assert info.value.field == field
+
+
+def test_ems_needs_its_targets_or_its_gains():
+    no_target = {k: v for k, v in EMS.items() if k != "f_u_hz"}
+    with pytest.raises(gw.GuidewayValueError, match="unless gap_gain_a_per_m") as info:
+        _car("EMS", no_target)
+    assert info.value.field == "f_u_hz"
+    with pytest.raises(gw.GuidewayValueError, match="is used with gap_gain_a_per_m") as info:
+        _car("EMS", {**EMS, "gap_rate_gain_a_s_per_m": 10.0})
+    assert info.value.field == "gap_rate_gain_a_s_per_m"

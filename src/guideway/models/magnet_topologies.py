@@ -7,12 +7,13 @@ on the module), so every linear solver (random, periodic, time-domain, coupled, 
 load) and every scenario command takes them:
 
 * **EMS**: an electromagnet ``F = k (i/g)^2`` with its gap controller, tuned to the target
-  ``f_u_hz``, ``zeta_u``, ``zeta_a`` (:meth:`~guideway.models.magnets.EmsSuspension.from_design`)
-  and checked for the weight it carries: the steady voltage ``R i_0`` within
-  ``voltage_limit_v`` (else refused with the minimum), the closed loop with its finite
-  current loop stable (else refused with its eigenvalues), a saturated magnet able to
-  carry the weight. Linearised with an ideal current loop this is Model IV:
-  ``K_u = F_i k_p + F_g``, ``B_u = F_i k_d``, ``B_a = F_i k_v``
+  ``f_u_hz``, ``zeta_u``, ``zeta_a``
+  (:meth:`~guideway.models.magnets.EmsSuspension.from_design`) or given by its gains
+  (:data:`EMS_GAINS`), and checked for the weight it carries: the steady voltage
+  ``R i_0`` within ``voltage_limit_v`` (else refused with the minimum), the closed loop
+  with its finite current loop stable (else refused with its eigenvalues), a saturated
+  magnet able to carry the weight. Linearised with an ideal current loop this is
+  Model IV: ``K_u = F_i k_p + F_g``, ``B_u = F_i k_d``, ``B_a = F_i k_v``
   (:meth:`~guideway.models.magnets.EmsSuspension.equivalent_suspension`).
 * **EDS**: image-force levitation ``F = (C/h) v^2/(v^2 + w^2)`` at ``design_speed_m_per_s``:
   nominal gap ``h_0 = C v^2/((v^2 + w^2) W)``, heave stiffness ``K_u = W/h_0`` (so
@@ -26,8 +27,8 @@ Which values are totals. Like the springs and dampers of Models I-IV, a design d
 *all* the suspensions of a car together: the force constant ``k`` and leakage inductance
 of EMS, and the lift constant ``C`` and added damping of EDS, are the sums over the car's
 magnets (``n`` identical magnets: ``n`` times one magnet's); the gap, resistance, voltage
-limit, current bandwidth, saturation, characteristic speed, field wavelength, speed and
-clearance are each magnet's (:attr:`Topology.intensive_elements`: a share keeps them).
+limit, current bandwidth, saturation, gains, characteristic speed, field wavelength, speed
+and clearance are each magnet's (:attr:`Topology.intensive_elements`: a share keeps them).
 With ``n`` magnets each carrying ``1/n`` of the weight at the same current this is exact:
 ``i_0 = g_0 sqrt(W/k)`` and ``h_0`` are those of one magnet, and the linearised elements
 are ``n`` times one magnet's -- so the checks made for the total are each magnet's checks,
@@ -37,6 +38,7 @@ magnet's linearisation. For a one-suspension (heave) car the values are the magn
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -46,6 +48,7 @@ from guideway.models.magnets import (
     GRAVITY_M_S2,
     EdsLevitation,
     EdsSuspension,
+    EmsGapController,
     EmsMagnet,
     EmsSuspension,
 )
@@ -72,7 +75,7 @@ from guideway.models.topologies import (
     register,
 )
 
-__all__ = ["EDS_PARAMETERS", "EMS_PARAMETERS", "EdsTopology", "EmsTopology"]
+__all__ = ["EDS_PARAMETERS", "EMS_GAINS", "EMS_PARAMETERS", "EdsTopology", "EmsTopology"]
 
 # ---- EMS: the electromagnet and its amplifier (docs/magnets.md) ------------------------------
 
@@ -109,6 +112,24 @@ EMS_PARAMETERS = (
     ),
 )  # fmt: skip
 _EMS_TOTALS = frozenset({"force_constant_n_m2_per_a2", "leakage_inductance_h"})
+#: the gap controller given by its gains instead of its targets (``gap_gain_a_per_m`` > 0);
+#: each magnet's (the same current in every magnet). The typical designs are tuned to
+#: targets (typical range 0).
+EMS_GAINS = (
+    Parameter(
+        "gap_gain_a_per_m", "A/m", "k_p of i_d = i_0 + k_p (g - g_0) + ... (0: tuned to f_u_hz)",
+        "nonnegative", default=0.0, high=1e9, typical=(0.0, 0.0),
+    ),
+    Parameter(
+        "gap_rate_gain_a_s_per_m", "A s/m", "k_d, on the gap rate (with gap_gain_a_per_m)",
+        "nonnegative", default=0.0, high=1e9, typical=(0.0, 0.0),
+    ),
+    Parameter(
+        "velocity_gain_a_s_per_m", "A s/m",
+        "k_v, on the magnet's absolute velocity (with gap_gain_a_per_m)", "nonnegative",
+        default=0.0, high=1e9, typical=(0.0, 0.0),
+    ),
+)  # fmt: skip
 
 # ---- EDS: coil over a conducting guideway ----------------------------------------------------
 
@@ -180,25 +201,74 @@ class _MagnetTopology(Topology):
         lookup("IV").stamp(s, nodes, e)
 
 
+def _secondary(design: Mapping[str, float | None], sprung_mass: float) -> dict[str, float]:
+    """``K_s``, ``B_s`` and ``m_u`` of the magnet module's design values (as Models II-IV)."""
+    ratio = float(design["mass_ratio"] or 0.0)
+    k_s = (2.0 * math.pi * float(design["f_s_hz"] or 0.0)) ** 2 * sprung_mass
+    zeta_s = float(design.get("zeta_s") or 0.0)
+    return {
+        "magnet_mass": ratio / (1.0 - ratio) * sprung_mass,
+        "secondary_stiffness": k_s,
+        "secondary_damping": 2.0 * zeta_s * math.sqrt(k_s * sprung_mass),
+    }
+
+
+#: EMS's ``f_u_hz``: the target of the tuning, unset when the gains are given
+_F_U_TARGET = dataclasses.replace(
+    F_U, required=False, doc="target magnetic frequency (unset when gap_gain_a_per_m is given)"
+)
+_GAINS = EMS_GAINS[0].name
+
+
 class EmsTopology(_MagnetTopology):
-    """EMS electromagnet with gap control, linearised to Model IV (see the module doc)."""
+    """EMS electromagnet with gap control, linearised to Model IV (see the module doc).
+
+    The controller is given either by the targets it is tuned to (``f_u_hz``, ``zeta_u``,
+    ``zeta_a``; :meth:`~guideway.models.magnets.EmsSuspension.from_design`) or by its
+    gains (``gap_gain_a_per_m`` > 0, with ``gap_rate_gain_a_s_per_m`` and
+    ``velocity_gain_a_s_per_m``; then ``f_u_hz`` is unset and the ratios 0): the
+    linearisation ``K_u = F_i k_p + F_g`` then depends on the magnet and its gap.
+    """
 
     name = "EMS"
-    _physics = EMS_PARAMETERS
-    design_parameters = (F_S, ZETA_S, ZETA_A, F_U, ZETA_U, MASS_RATIO, *EMS_PARAMETERS)
-    element_parameters = (*_MODULE_ELEMENTS, *EMS_PARAMETERS)
-    intensive_elements = frozenset(p.name for p in EMS_PARAMETERS) - _EMS_TOTALS
+    _physics = (*EMS_PARAMETERS, *EMS_GAINS)
+    design_parameters = (
+        F_S, ZETA_S, ZETA_A, _F_U_TARGET, ZETA_U, MASS_RATIO, *EMS_PARAMETERS, *EMS_GAINS,
+    )  # fmt: skip
+    element_parameters = (*_MODULE_ELEMENTS, *EMS_PARAMETERS, *EMS_GAINS)
+    intensive_elements = frozenset(p.name for p in (*EMS_PARAMETERS, *EMS_GAINS)) - _EMS_TOTALS
+
+    def check_design(self, values: Mapping[str, float | None]) -> None:
+        """Targets or gains, not both (and one of them)."""
+        if float(values.get(_GAINS) or 0.0) > 0.0:
+            if values.get("f_u_hz") is not None:
+                raise GuidewayValueError(
+                    "f_u_hz", values["f_u_hz"],
+                    f"must be unset when the gains are given ({_GAINS} > 0): they set it",
+                )  # fmt: skip
+            for name, gain in (("zeta_u", EMS_GAINS[1]), ("zeta_a", EMS_GAINS[2])):
+                if values.get(name):
+                    raise GuidewayValueError(
+                        name, values[name], f"must be 0 when the gains are given (use {gain.name})"
+                    )
+            return
+        if values.get("f_u_hz") is None:
+            raise GuidewayValueError(
+                "f_u_hz", None, f"is required for Model EMS (the target), unless {_GAINS} is given"
+            )
+        for gain in EMS_GAINS[1:]:
+            if values.get(gain.name):
+                raise GuidewayValueError(
+                    gain.name, values[gain.name], f"is used with {_GAINS} (> 0) only"
+                )
 
     def magnet_suspension(
         self, design: Mapping[str, float | None], sprung_mass: float
     ) -> EmsSuspension:
         """The :class:`~guideway.models.magnets.EmsSuspension` of ``design`` carrying a
-        body of ``sprung_mass`` [kg], tuned and checked (errors name this design's
-        parameters)."""
+        body of ``sprung_mass`` [kg], tuned (or with the given gains) and checked (errors
+        name this design's parameters)."""
         p = self._physics_values(design)
-        target = SuspensionDesign.from_parameters(
-            "IV", {q.name: design.get(q.name) for q in lookup("IV").design_parameters}
-        )
         try:
             magnet = EmsMagnet(
                 force_constant_n_m2_per_a2=p["force_constant_n_m2_per_a2"],
@@ -206,15 +276,41 @@ class EmsTopology(_MagnetTopology):
                 leakage_inductance_h=p["leakage_inductance_h"],
                 saturation_current_per_gap_a_per_m=p["saturation_current_per_gap_a_per_m"] or None,
             )
+            if p[_GAINS] > 0.0:
+                return self._with_gains(p, magnet, design, sprung_mass)
+            target = SuspensionDesign.from_parameters(
+                "IV", {q.name: design.get(q.name) for q in lookup("IV").design_parameters}
+            )
             return EmsSuspension.from_design(
                 target, sprung_mass_kg=sprung_mass, magnet=magnet,
                 nominal_gap_m=p["nominal_gap_m"], current_bandwidth_hz=p["current_bandwidth_hz"],
                 voltage_limit_v=p["voltage_limit_v"],
             )  # fmt: skip
         except GuidewayValueError as exc:
-            raise _renamed(
-                exc, {"controller": "current_bandwidth_hz", "gap_gain_a_per_m": "f_u_hz"}
-            ) from None
+            names = {"controller": "current_bandwidth_hz", "gap_gain_a_per_m": "f_u_hz"}
+            raise _renamed(exc, {} if p[_GAINS] > 0.0 else names) from None
+
+    @staticmethod
+    def _with_gains(
+        p: Mapping[str, float],
+        magnet: EmsMagnet,
+        design: Mapping[str, float | None],
+        sprung_mass: float,
+    ) -> EmsSuspension:
+        secondary = _secondary(design, sprung_mass)
+        controller = EmsGapController(
+            gap_gain_a_per_m=p["gap_gain_a_per_m"],
+            gap_rate_gain_a_s_per_m=p["gap_rate_gain_a_s_per_m"],
+            velocity_gain_a_s_per_m=p["velocity_gain_a_s_per_m"],
+            current_bandwidth_hz=p["current_bandwidth_hz"],
+            voltage_limit_v=p["voltage_limit_v"],
+        )
+        return EmsSuspension(
+            magnet=magnet, controller=controller, nominal_gap_m=p["nominal_gap_m"],
+            sprung_mass_kg=sprung_mass, magnet_mass_kg=secondary["magnet_mass"],
+            secondary_stiffness_n_per_m=secondary["secondary_stiffness"],
+            secondary_damping_n_s_per_m=secondary["secondary_damping"],
+        )  # fmt: skip
 
     def to_physical(
         self, design: Mapping[str, float | None], sprung_mass: float
@@ -223,10 +319,11 @@ class EmsTopology(_MagnetTopology):
         return {**linear.parameters(), **self._physics_values(design)}
 
     def to_design(self, elements: Mapping[str, float], sprung_mass: float) -> dict[str, float]:
-        return {
-            **lookup("IV").to_design(elements, sprung_mass),
-            **self._physics_values(elements),
-        }
+        module = lookup("IV").to_design(elements, sprung_mass)
+        if elements.get(_GAINS, 0.0) > 0.0:  # the gains set f_u, zeta_u, zeta_a
+            module = {k: v for k, v in module.items() if k != "f_u_hz"}
+            module.update(zeta_u=0.0, zeta_a=0.0)
+        return {**module, **self._physics_values(elements)}
 
 
 class EdsTopology(_MagnetTopology):
@@ -253,15 +350,7 @@ class EdsTopology(_MagnetTopology):
         """The :class:`~guideway.models.magnets.EdsSuspension` of ``design`` carrying a
         body of ``sprung_mass`` [kg] (errors name this design's parameters)."""
         p = self._physics_values(design)
-        ratio = float(design["mass_ratio"] or 0.0)
-        k_s = (2.0 * math.pi * float(design["f_s_hz"] or 0.0)) ** 2 * sprung_mass
-        secondary = {
-            "magnet_mass": ratio / (1.0 - ratio) * sprung_mass,
-            "secondary_stiffness": k_s,
-            "secondary_damping": 2.0
-            * float(design.get("zeta_s") or 0.0)
-            * math.sqrt(k_s * sprung_mass),
-        }
+        secondary = _secondary(design, sprung_mass)
         try:
             levitation = EdsLevitation(
                 lift_constant_n_m=p["lift_constant_n_m"],

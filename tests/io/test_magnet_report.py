@@ -85,3 +85,21 @@ def test_a_magnet_run_file_without_a_needed_column_is_named(touchdown_run, tmp_p
     assert "magnet_summary.csv" in result.output
     assert "min_gap_m" in result.output
     assert "Traceback" not in result.output
+
+
+def test_the_report_of_an_eds_speed_list_run_has_drag_and_no_coil(tmp_path):
+    out = tmp_path / "eds"
+    result = CliRunner().invoke(
+        main, ["run", str(REPO / "examples" / "eds_car_speed_sweep.toml"), "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    summary = pd.read_csv(out / "magnet_summary.csv")
+    assert len(summary) == 3  # one row per speed
+    text = _text(_report(out))
+    assert "No touchdown" in text
+    sections = {s.title: s for s in magnet_sections(out)}
+    table = sections["Current and voltage"].table
+    assert table["largest current [A]"].isna().all()  # EDS: no controlled coil
+    assert list(table["mean drag [N]"]) == list(summary["mean_drag_n"])
+    for drag in summary["mean_drag_n"]:
+        assert f"{drag:.5g}" in text

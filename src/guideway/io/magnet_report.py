@@ -150,11 +150,12 @@ def _minimum_gap(s: pd.DataFrame) -> MagnetSection:
 
 
 def _current_voltage(s: pd.DataFrame) -> MagnetSection:
+    coil = s["type"] == "ems"  # an EDS magnet has no controlled coil: its cells stay empty
     table = _key(s).assign(
         **{
             "type": s["type"],
-            "largest current [A]": s["max_current_a"],
-            "largest |voltage demand| [V]": s["max_abs_voltage_demand_v"],
+            "largest current [A]": s["max_current_a"].where(coil),
+            "largest |voltage demand| [V]": s["max_abs_voltage_demand_v"].where(coil),
             "mean drag [N]": s["mean_drag_n"],
         }
     )

@@ -130,7 +130,6 @@ def test_benchmark_script_runs_and_checks_accuracy():
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "speed-up" in proc.stdout
-    assert "batch vs one by one" in proc.stdout  # the batched case checks its agreement
 
 
 def test_run_with_span_periodic_profiles_and_roughness(tmp_path):

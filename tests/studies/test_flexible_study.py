@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from guideway.cli import main
+from guideway.errors import GuidewayValueError, SolverError
 from guideway.studies.flexible import (
     SECTION_5_3_COLUMNS,
     pressure_figure,
@@ -61,11 +62,41 @@ def test_span_design_search_logic_on_a_known_curve():
         y = args[3]
         return 0.04 * (y / 0.01) ** 1.5, 0.2 * y
 
-    df = span_design("II", 3.5, "single", (0.04, 0.06, 0.2), worst=worst, refinements=12)
+    df = span_design("II", 3.5, "single", (0.04, 0.06, 0.2), worst=worst)
     expected = [1.0, (1.5) ** (2 / 3), math.nan]  # 0.2 g is not reached by 2.5 cm
     np.testing.assert_allclose(df["y_star_cm"].to_numpy()[:2], expected[:2], rtol=1e-4)
     assert math.isnan(df["y_star_cm"].iloc[2])
     np.testing.assert_allclose(df["gap_rms_over_ystar"].to_numpy()[:2], 0.2, rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "curve",
+    [
+        lambda y: 0.01 * (math.exp(y / 0.008) - 0.6),  # convex, not a power law
+        lambda y: 0.11 * math.tanh(y / 0.012) + 0.5 * y,  # concave, then nearly straight
+    ],
+)
+def test_span_design_meets_its_tolerance_with_few_runs(curve):
+    """Issue 13 item 2: the y* of each limit within the stated tolerance of the exact
+    crossing (found here by bisection to 1e-12), the three limits sharing runs: fewer than
+    the grid-and-bisection search's 8 + 3 x 3."""
+    from scipy.optimize import brentq
+
+    from guideway.studies.flexible import SPAN_DESIGN_TOLERANCE
+
+    calls = []
+
+    def worst(args):
+        calls.append(args[3])
+        return curve(args[3]), 0.2 * args[3]
+
+    limits = (0.04, 0.06, 0.08)
+    df = span_design("II", 3.5, "single", limits, worst=worst)
+    exact = [brentq(lambda y, a=a: curve(y) - a, 1e-5, 0.025, xtol=1e-14) for a in limits]
+    # the RMS is within the tolerance at y*: y* within it over the curve's log-log slope
+    np.testing.assert_allclose(df["y_star_cm"] / 100, exact, rtol=SPAN_DESIGN_TOLERANCE)
+    assert len(calls) == len(set(calls)) == df.attrs["runs"]
+    assert df.attrs["runs"] <= 10, calls
 
 
 def test_reference_writes_fig_5_1(tmp_path):
@@ -116,14 +147,16 @@ def test_two_span_chains_take_rms_over_the_repeating_unit_and_are_settled():
     from guideway.models.beams import ContinuousBeam, Guideway
     from guideway.models.parameter_sets import nmi92_flex_car, nmi92_flex_design
     from guideway.solvers.coupled import CoupledSolver
-    from guideway.studies.flexible import SETTLING_SPANS, _window_rms, span_for
+    from guideway.studies.flexible import SETTLING_TOLERANCE, _window_rms, span_for
 
     run = run_train("II", 3.5, "double", 1, 0.01, 6.7)
-    assert run.settling_change < 0.01
+    assert run.settled
+    assert run.settling_change <= SETTLING_TOLERANCE
     car = nmi92_flex_car(nmi92_flex_design("II", 3.5))
+    n_beams = int(run.settled_spans) // 2 + 4
     guideway = Guideway(beam=ContinuousBeam(span=span_for(0.01, 6.7), n_spans=2, n_modes=12),
-                        n_beams=11)  # fmt: skip
-    t0 = (SETTLING_SPANS * 25.0 + 25.0) / 125.0
+                        n_beams=n_beams)  # fmt: skip
+    t0 = (run.settled_spans * 25.0 + 25.0) / 125.0
     span_s = 25.0 / 125.0
     hist = (
         CoupledSolver()
@@ -144,3 +177,28 @@ def test_section_5_3_maximum_is_the_steady_state_one():
     run = run_train("II", 3.5, "single", 1, 0.025, 4.2)
     assert run.max_midspan_deflection_over_ystar <= run.max_midspan_deflection_run_over_ystar
     assert run.max_midspan_deflection_run_over_ystar > 1.02 * run.max_midspan_deflection_over_ystar
+
+
+def test_train_runs_settle_by_convergence_over_successive_periods():
+    """Issue 13 item 2: the run goes on period by period until the reported RMS values
+    change by less than the tolerance over SETTLING_CHECKS periods; the reported period is
+    then within that tolerance of the steady state (here: of the period 20 spans later,
+    measured 1.3e-3 at most)."""
+    from guideway.studies.flexible import SETTLING_TOLERANCE
+
+    case = ("II", 1.75, "single", 1, 0.005, 9.4)  # a slowly settling case (25 spans)
+    run = run_train(*case)
+    assert run.settled
+    assert run.settling_change <= SETTLING_TOLERANCE
+    later = run_train(*case, settling_spans=int(run.settled_spans) + 20)
+    for name in ("acc_rms_g_center", "acc_rms_g_front", "acc_rms_g_rear", "gap_rms_m"):
+        assert getattr(run, name) == pytest.approx(getattr(later, name), rel=SETTLING_TOLERANCE)
+    # a shorter chain is not enough: refused with the numbers, or flagged on request
+    with pytest.raises(SolverError, match=r"not settled within max_settling_spans=8"):
+        run_train(*case, max_settling_spans=8)
+    flagged = run_train(*case, max_settling_spans=8, on_unsettled="flag")
+    assert not flagged.settled
+    assert flagged.settling_change > SETTLING_TOLERANCE
+    assert flagged.settled_spans == 8
+    with pytest.raises(GuidewayValueError, match="on_unsettled"):
+        run_train(*case, on_unsettled="ignore")

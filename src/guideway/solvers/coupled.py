@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -59,8 +59,8 @@ from guideway.models.equations import LinearModel, assemble
 from guideway.models.linear_system import vehicle_poles
 from guideway.models.profiles import GuidewayProfile
 from guideway.models.vehicle import Car, Train, as_train
+from guideway.solvers.coupled_batch import RunEnd, WindowWatch, chunk_ranges, run_compiled
 from guideway.solvers.coupled_batch import RunPlan as _RunPlan
-from guideway.solvers.coupled_batch import run_compiled
 from guideway.solvers.coupled_record import CoupledWindow, RunAccumulator
 from guideway.solvers.coupled_stepper import (
     AlphaMethod,
@@ -160,15 +160,21 @@ class CoupledResponse(ResultAccessors):
         return history_psd(outputs)
 
 
-def _response(acc: RunAccumulator, plan: _RunPlan) -> CoupledResponse:
-    """The :class:`CoupledResponse` of a finished run."""
-    rms, peaks = acc.window_datasets(0)
+#: ``stop_when`` of a run: called with the windows completed so far, True ends the run
+StopWhen = Callable[[tuple[CoupledWindow, ...]], bool]
+
+
+def _response(run: RunEnd, plan: _RunPlan) -> CoupledResponse:
+    """The :class:`CoupledResponse` of a finished run (stopped at ``run.end_s`` with
+    ``run.n_windows`` of its ``windows_s`` completed: its own RMS over what it ran)."""
+    acc = run.acc
+    rms, peaks = acc.window_datasets(0, over_samples=run.end_s < plan.duration_s)
     max_d, max_m = acc.maxima()
     return CoupledResponse(
         rms=rms, peak=peaks, max_deflection_m=max_d, max_moment_n_m=max_m,
         window_s=plan.windows_s[0], time_step_s=plan.dt,
-        history=acc.history(plan.duration_s, plan.dt), duration_s=plan.duration_s,
-        windows=tuple(acc.window(i) for i in range(1, len(plan.windows_s))),
+        history=acc.history(run.end_s, plan.dt), duration_s=run.end_s,
+        windows=tuple(acc.window(i) for i in range(1, 1 + run.n_windows)),
     )  # fmt: skip
 
 
@@ -185,6 +191,7 @@ class CoupledCase:
     window_s: tuple[float, float] | None = None
     irregularity: GuidewayProfile | None = None
     windows_s: tuple[tuple[float, float], ...] = ()
+    stop_when: StopWhen | None = None
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -284,6 +291,7 @@ class CoupledSolver:
         window_s: tuple[float, float] | None = None,
         irregularity: GuidewayProfile | None = None,
         windows_s: Sequence[tuple[float, float]] = (),
+        stop_when: StopWhen | None = None,
     ) -> CoupledResponse:
         """Run the train over the guideway.
 
@@ -293,14 +301,19 @@ class CoupledSolver:
         RMS and peaks are over ``window_s`` (default: the whole run); ``windows_s`` asks for
         the metrics of more windows (:attr:`CoupledResponse.windows`). ``irregularity`` is any
         profile with ``elevation(x)`` and ``gradient(x)`` added to the guideway.
+
+        ``stop_when`` (windows in order of their ends) is called with the windows completed so
+        far each time one completes; when it returns True the run ends there (at that
+        window's end): ``duration_s`` is then the time reached, ``windows`` the completed
+        ones, and the run's own RMS is over ``window_s`` up to that time.
         """
         case = CoupledCase(
             vehicle=vehicle, guideway=guideway, speed_m_per_s=speed_m_per_s, run_in_m=run_in_m,
             duration_s=duration_s, window_s=window_s, irregularity=irregularity,
-            windows_s=tuple(windows_s),
+            windows_s=tuple(windows_s), stop_when=stop_when,
         )  # fmt: skip
         system, plan = self._prepare(case)
-        return _response(self._run(system, plan), plan)
+        return _response(self._run(system, plan, stop_when), plan)
 
     def solve_batch(
         self, cases: Sequence[CoupledCase], *, labels: Sequence[Any] | None = None
@@ -313,8 +326,9 @@ class CoupledSolver:
         speeds, spans, designs, windows and irregularities may differ) are stepped together:
         one compiled call per chunk of 1,024 samples advances every case
         (:mod:`guideway.solvers.coupled_batch`); each case keeps its own step, kinks and
-        windows, so its results are those of :meth:`solve` (equal to rounding). Memory
-        without histories: O(cases x unknowns), independent of the steps."""
+        windows, so its results are those of :meth:`solve` (equal to rounding); a case with
+        ``stop_when`` leaves the batch when it says so. Memory without histories:
+        O(cases x unknowns), independent of the steps."""
         cases = list(cases)
         if not cases:
             raise GuidewayValueError("cases", cases, "needs at least one CoupledCase")
@@ -328,13 +342,18 @@ class CoupledSolver:
             )
         prepared = [self._prepare(case) for case in cases]
         method = AlphaMethod.from_spectral_radius(self.spectral_radius)
+        for (_, plan), case in zip(prepared, cases, strict=True):
+            _check_stop(plan, case.stop_when)
         if self.engine == "compiled":
-            accs = run_compiled([s for s, _ in prepared], [p for _, p in prepared], method,
-                                self.store_history)  # fmt: skip
+            runs = run_compiled([s for s, _ in prepared], [p for _, p in prepared], method,
+                                self.store_history, [c.stop_when for c in cases])  # fmt: skip
         else:
-            accs = [self._run(system, plan) for system, plan in prepared]
+            runs = [
+                self._run(system, plan, case.stop_when)
+                for (system, plan), case in zip(prepared, cases, strict=True)
+            ]
         responses = tuple(
-            _response(acc, plan) for acc, (_, plan) in zip(accs, prepared, strict=True)
+            _response(run, plan) for run, (_, plan) in zip(runs, prepared, strict=True)
         )
         return CoupledBatchResponse.of(responses, names)
 
@@ -354,12 +373,14 @@ class CoupledSolver:
         )  # fmt: skip
         return system, self._plan(system, duration, case.window_s, case.windows_s)
 
-    def _plan(
-        self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None,
-        windows_s: Sequence[tuple[float, float]],
-    ) -> _RunPlan:  # fmt: skip
-        """The step (given or :func:`default_time_step`), the steps and the windows."""
-        model, guideway, speed = system.model, system.guideway, system.speed_m_per_s
+    def time_step(self, vehicle: Car | Train, guideway: Guideway, *, speed_m_per_s: float) -> float:
+        """The step [s] a run of ``vehicle`` over ``guideway`` at ``speed_m_per_s`` uses:
+        ``time_step_s`` or :func:`default_time_step`."""
+        model = assemble(as_train(vehicle), points_m=self.points_m)
+        speed = check_positive("speed_m_per_s", speed_m_per_s)
+        return self._time_step(model, guideway, speed)
+
+    def _time_step(self, model: LinearModel, guideway: Guideway, speed: float) -> float:
         poles = vehicle_poles(model, finite_run=True)
         modes = guideway.beam.modes()
         cgg = model.input_self_damping[0]
@@ -370,18 +391,29 @@ class CoupledSolver:
             damped_to_guideway=bool(self.coupling and np.any(cgg != 0.0)),
             span_crossing_s=guideway.beam.span.span_length_m / speed,
         )  # fmt: skip
-        check_positive("time_step_s", dt)
+        return check_positive("time_step_s", dt)
+
+    def _plan(
+        self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None,
+        windows_s: Sequence[tuple[float, float]],
+    ) -> _RunPlan:  # fmt: skip
+        """The step (given or :func:`default_time_step`), the steps and the windows."""
+        dt = self._time_step(system.model, system.guideway, system.speed_m_per_s)
         # a shortened final step ends the run at duration_s exactly
         n_steps = max(1, int(np.ceil(duration / dt - 1e-9)))
         windows = [_window("window_s", (0.0, duration) if window_s is None else window_s, duration)]
         windows += [_window(f"windows_s[{i}]", w, duration) for i, w in enumerate(windows_s)]
         return _RunPlan(dt, n_steps, duration, windows)
 
-    def _run(self, system: CoupledSystem, plan: _RunPlan) -> RunAccumulator:
-        """Step the run chunk by chunk, each chunk's samples into the accumulator."""
+    def _run(
+        self, system: CoupledSystem, plan: _RunPlan, stop_when: StopWhen | None = None
+    ) -> RunEnd:
+        """Step the run chunk by chunk, each chunk's samples into the accumulator (chunks
+        end at window ends when ``stop_when`` may stop the run there)."""
+        _check_stop(plan, stop_when)
         method = AlphaMethod.from_spectral_radius(self.spectral_radius)
         if self.engine == "compiled":
-            return run_compiled([system], [plan], method, self.store_history)[0]
+            return run_compiled([system], [plan], method, self.store_history, [stop_when])[0]
         acc = RunAccumulator(system, plan.windows_s, self.store_history)
         state, first = initial_state(system)
         acc.add(first.t, system.outputs(first.d, first.v, first.qdd, first.ops))
@@ -391,13 +423,25 @@ class CoupledSolver:
             system.irregularity, system.guideway, system.model.input_positions_m,
             system.model.pad_lengths_m, system.origin0_m, system.speed_m_per_s, plan.duration_s,
         )  # fmt: skip
-        for c0 in range(1, plan.n_steps + 1, _CHUNK):
-            idx = np.arange(c0, min(c0 + _CHUNK, plan.n_steps + 1))
+        watch = WindowWatch(plan, stop_when)
+        for c0, c1 in chunk_ranges(plan, _CHUNK, watch.cuts):
+            idx = np.arange(c0, c1)
             t_before = float(plan.times_of(idx[:1] - 1)[0])
             tc, is_break = chunk_times(plan.times_of(idx), t_before, breaks, plan.dt)
             state, out = step_chunk(system, state, tc, is_break, t_before, plan.dt, method)
             acc.add(out.t, system.outputs(out.d, out.v, out.qdd, out.ops))
-        return acc
+            if watch.stops(acc, float(out.t[-1])):
+                return RunEnd(acc, float(out.t[-1]), watch.n_done)
+        return RunEnd(acc, plan.duration_s, len(plan.windows_s) - 1)
+
+
+def _check_stop(plan: _RunPlan, stop_when: StopWhen | None) -> None:
+    """``windows_s`` in order of their ends when a run may stop at them."""
+    ends = [w[1] for w in plan.windows_s[1:]]
+    if stop_when is not None and ends != sorted(ends):
+        raise GuidewayValueError(
+            "windows_s", plan.windows_s[1:], "must be in order of their ends with stop_when"
+        )
 
 
 def _window(name: str, window: Any, duration: float) -> tuple[float, float]:

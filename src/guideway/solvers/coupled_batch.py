@@ -16,8 +16,9 @@ mode representation (closed form, or finite elements on the same nodes); speeds,
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -26,11 +27,11 @@ import numpy.typing as npt
 from guideway.errors import GuidewayValueError
 from guideway.models.beams import _GAUSS_W, _GAUSS_X
 from guideway.solvers.coupled_batch_kernel import batch_steps, record_sample
-from guideway.solvers.coupled_record import RunAccumulator
+from guideway.solvers.coupled_record import CoupledWindow, RunAccumulator
 from guideway.solvers.coupled_stepper import AlphaMethod, chunk_times, initial_state, input_breaks
 from guideway.solvers.coupled_system import CoupledSystem, Samples
 
-__all__ = ["RunPlan", "run_compiled"]
+__all__ = ["RunEnd", "RunPlan", "WindowWatch", "chunk_ranges", "run_compiled"]
 
 FloatArray = npt.NDArray[np.floating[Any]]
 
@@ -51,6 +52,58 @@ class RunPlan(NamedTuple):
         return np.where(
             i == self.n_steps, self.duration_s, np.minimum(i * self.dt, self.duration_s)
         )
+
+
+class RunEnd(NamedTuple):
+    """A finished run: its accumulator, the time reached [s] and how many of its extra
+    windows (``windows_s``) completed (all, unless a ``stop_when`` ended it early)."""
+
+    acc: RunAccumulator
+    end_s: float
+    n_windows: int
+
+
+class WindowWatch:
+    """Asks ``stop_when`` (None: never) after each completed extra window of ``plan``
+    whether the run ends there; ``cuts`` are the samples after which chunks must end so
+    that a run can stop exactly at a window's end."""
+
+    def __init__(
+        self, plan: RunPlan, stop_when: Callable[[tuple[CoupledWindow, ...]], bool] | None
+    ) -> None:
+        self.plan, self.stop_when = plan, stop_when
+        self.ends = np.array([w[1] for w in plan.windows_s[1:]])
+        self.cuts = (
+            np.ceil(self.ends / plan.dt - 1e-9).astype(np.int64)
+            if stop_when is not None
+            else np.zeros(0, np.int64)
+        )
+        self.completed: list[CoupledWindow] = []
+
+    @property
+    def n_done(self) -> int:
+        return len(self.completed)
+
+    def stops(self, acc: RunAccumulator, t_s: float) -> bool:
+        """True when the run (its samples up to ``t_s`` in ``acc``) ends here."""
+        if self.stop_when is None:
+            return False
+        done = int(np.count_nonzero(self.ends <= t_s + 1e-9 * self.plan.dt))
+        if done <= len(self.completed):
+            return False
+        self.completed += [acc.window(i) for i in range(1 + len(self.completed), 1 + done)]
+        return bool(self.stop_when(tuple(self.completed)))
+
+
+def chunk_ranges(plan: RunPlan, chunk: int, cuts: npt.NDArray[np.int64]) -> list[tuple[int, int]]:
+    """Sample ranges ``[c0, c1)`` of at most ``chunk`` samples covering 1..n, a range
+    ending after each of the ``cuts`` samples."""
+    ends = sorted({*range(chunk, plan.n_steps, chunk), *cuts[cuts < plan.n_steps].tolist()})
+    bounds = [1, *(e + 1 for e in ends), plan.n_steps + 1]
+    out = []
+    for c0, c1 in itertools.pairwise(bounds):
+        out += [(a, min(a + chunk, c1)) for a in range(c0, c1, chunk)]
+    return out
 
 
 def _structure(system: CoupledSystem) -> tuple[Any, ...]:
@@ -230,15 +283,16 @@ class _Batch:
                       self.metrics)  # fmt: skip
         return one
 
-    def chunk(self, starts: list[int]) -> tuple[Any, ...]:
+    def chunk(self, starts: list[int], stops: list[int]) -> tuple[Any, ...]:
         """Sample times ``(B, T)``, kinks, counts, previous times and inputs of each case's
-        next chunk from uniform sample ``starts[b]`` (cases past their end: no samples)."""
+        next chunk, uniform samples ``starts[b]`` to ``stops[b]`` (excluded; cases past
+        their end: no samples)."""
         items: list[tuple[Any, Any, float]] = []
-        for plan, breaks, c0 in zip(self.plans, self.breaks, starts, strict=True):
+        for plan, breaks, c0, c1 in zip(self.plans, self.breaks, starts, stops, strict=True):
             if c0 > plan.n_steps:
                 items.append((np.zeros(0), np.zeros(0, bool), 0.0))
                 continue
-            idx = np.arange(c0, min(c0 + CHUNK, plan.n_steps + 1))
+            idx = np.arange(c0, c1)
             t_before = float(plan.times_of(idx[:1] - 1)[0])
             items.append((*chunk_times(plan.times_of(idx), t_before, breaks, plan.dt), t_before))
         width = max(1, max(tc.size for tc, _, _ in items))
@@ -267,9 +321,9 @@ class _Batch:
             for full, value in zip(out, one, strict=True):
                 full[b, i] = value
 
-    def step_chunk(self, starts: list[int]) -> None:
+    def step_chunk(self, starts: list[int], stops: list[int]) -> None:
         """Every case over its next chunk (kinks: restart and continue)."""
-        tc, brk, count, t_before, z, zd = self.chunk(starts)
+        tc, brk, count, t_before, z, zd = self.chunk(starts, stops)
         eps = np.array([1e-9 * p.dt for p in self.plans])
         lead = (len(self.systems), tc.shape[1] if self.keep else 1)
         out = _sample_arrays(self.systems[0], lead)
@@ -290,27 +344,44 @@ class _Batch:
                 if count[b]:
                     acc.keep(tc[b, : count[b]], Samples(*(o[b, : count[b]].copy() for o in out)))
 
-    def finish(self) -> list[RunAccumulator]:
-        """The accumulators, their metrics loaded from the kernel's arrays."""
+    def load(self, b: int) -> RunAccumulator:
+        """Case ``b``'s accumulator, its metrics so far loaded from the kernel's arrays."""
         _, times, sums, peaks, _, wdefl, maxima = self.metrics
-        for b, acc in enumerate(self.accs):
-            for w, stats in enumerate(acc.windows):
-                stats.sum_sq, stats.peak = sums[b, w].copy(), peaks[b, w].copy()
-                stats.max_deflection = wdefl[b, w].copy()
-                stats.first_s, stats.last_s = float(times[b, w, 0]), float(times[b, w, 1])
-            acc.max_deflection[:], acc.max_moment[:] = maxima[b, 0], maxima[b, 1]
-        return self.accs
+        acc = self.accs[b]
+        for w, stats in enumerate(acc.windows):
+            stats.sum_sq, stats.peak = sums[b, w].copy(), peaks[b, w].copy()
+            stats.max_deflection = wdefl[b, w].copy()
+            stats.first_s, stats.last_s = float(times[b, w, 0]), float(times[b, w, 1])
+        acc.max_deflection[:], acc.max_moment[:] = maxima[b, 0], maxima[b, 1]
+        return acc
 
 
 def run_compiled(
     systems: Sequence[CoupledSystem], plans: Sequence[RunPlan], method: AlphaMethod,
     keep_history: bool,
-) -> list[RunAccumulator]:  # fmt: skip
-    """Run every case (``systems[b]`` over ``plans[b]``) with the compiled batch kernel;
-    the accumulator of each (metrics; histories with ``keep_history``)."""
+    stop_when: Sequence[Callable[[tuple[CoupledWindow, ...]], bool] | None] | None = None,
+) -> list[RunEnd]:  # fmt: skip
+    """Run every case (``systems[b]`` over ``plans[b]``) with the compiled batch kernel
+    until its end or until its ``stop_when[b]`` ends it at a window's end (the case then
+    leaves the batch); each one's accumulator (metrics; histories with ``keep_history``),
+    time reached and completed windows."""
     batch = _Batch(systems, plans, method, keep_history)
-    starts = [1] * len(systems)
-    while any(c0 <= p.n_steps for c0, p in zip(starts, plans, strict=True)):
-        batch.step_chunk(starts)
-        starts = [c0 + CHUNK for c0 in starts]
-    return batch.finish()
+    watches = [WindowWatch(p, (stop_when or [None] * len(plans))[b]) for b, p in enumerate(plans)]
+    ranges = [iter(chunk_ranges(p, CHUNK, w.cuts)) for p, w in zip(plans, watches, strict=True)]
+    ends: list[RunEnd | None] = [None] * len(plans)
+    while True:
+        nxt = [next(r, None) if end is None else None for r, end in zip(ranges, ends, strict=True)]
+        if all(n is None for n in nxt):
+            break
+        starts = [p.n_steps + 1 if n is None else n[0] for n, p in zip(nxt, plans, strict=True)]
+        batch.step_chunk(starts, [p.n_steps + 1 if n is None else n[1]
+                                  for n, p in zip(nxt, plans, strict=True)])  # fmt: skip
+        for b, (n, plan, watch) in enumerate(zip(nxt, plans, watches, strict=True)):
+            if n is not None and watch.stop_when is not None:
+                t = float(plan.times_of(np.array([n[1] - 1]))[0])
+                if watch.stops(batch.load(b), t):
+                    ends[b] = RunEnd(batch.accs[b], t, watch.n_done)
+    return [
+        end or RunEnd(batch.load(b), plans[b].duration_s, len(plans[b].windows_s) - 1)
+        for b, end in enumerate(ends)
+    ]

@@ -110,12 +110,15 @@ class RunAccumulator:
         if self._history is not None:
             self._history.append((t, samples))
 
-    def window_datasets(self, index: int = 0) -> tuple[xr.Dataset, xr.Dataset]:
-        """RMS and peak datasets of window ``index``."""
+    def window_datasets(
+        self, index: int = 0, over_samples: bool = False
+    ) -> tuple[xr.Dataset, xr.Dataset]:
+        """RMS (``over_samples``: over the window's first to last sample) and peak datasets
+        of window ``index``."""
         model, stats = self.system.model, self.windows[index]
         window = stats.window_s
         rms = outputs_to_dataset(
-            stats.rms()[None], model, leading_dims=("design",), squeeze_design=True,
+            stats.rms(over_samples)[None], model, leading_dims=("design",), squeeze_design=True,
             attrs={"window_start_s": window[0], "window_end_s": window[1], "quantity": "rms"},
         )  # fmt: skip
         peaks = outputs_to_dataset(

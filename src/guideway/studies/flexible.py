@@ -12,6 +12,8 @@ are independent, so they are spread over ``workers`` processes.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -22,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from guideway.errors import GuidewayValueError, check_positive
+from guideway.errors import GuidewayValueError, SolverError, check_positive
 from guideway.models.beams import ContinuousBeam, Guideway, Span
 from guideway.models.parameter_sets import (
     NMI92_FLEX_BEAM_MASS_KG_M,
@@ -38,13 +40,20 @@ from guideway.solvers.moving_load import pressure_load_max_deflection
 
 __all__ = [
     "FLEX_CASES",
+    "MAX_SETTLING_SPANS",
     "SECTION_5_3_COLUMNS",
+    "SETTLING_CHECKS",
+    "SETTLING_TOLERANCE",
+    "SPAN_DESIGN_GRID_M",
+    "SPAN_DESIGN_TOLERANCE",
     "TrainRun",
     "pressure_figure",
     "run_train",
     "section_5_3",
+    "settling_spans_for",
     "span_design",
     "table_5_3",
+    "train_run_length_m",
     "train_speed_sweep",
 ]
 
@@ -57,7 +66,7 @@ FLEX_CASES = (("II", 3.5), ("II", 1.75), ("IV", 3.5))
 SECTION_5_3_COLUMNS = [
     "model", "f_u_hz", "span_type", "train_cars", "y_star_cm", "f_star_hz",
     "crossing_frequency_ratio", "max_midspan_deflection_over_ystar", "acc_rms_g_center",
-    "acc_rms_g_front", "acc_rms_g_rear", "gap_rms_m",
+    "acc_rms_g_front", "acc_rms_g_rear", "gap_rms_m", "settled_spans", "settling_change",
 ]  # fmt: skip
 
 ProgressCallback = Callable[[str, int, int], None]
@@ -143,12 +152,16 @@ class TrainRun:
     """Metrics of one train crossing a chain of spans (worst car for each column).
 
     RMS values are over one period of the guideway (the repeating beam unit: one span for
-    single spans, two for two-span continuous beams) once the train has settled, and
-    ``settling_change`` is the largest relative change of the RMS accelerations and gap
-    from the period before (it shows the transients are gone). The maximum midspan
-    deflection is the steady-state one: the largest at any midspan over those two periods;
-    ``max_midspan_deflection_run_over_ystar`` is the largest over the whole run (it adds
-    the entry transient).
+    single spans, two for two-span continuous beams) once the train has settled: the run
+    goes on period by period until the reported RMS values (acceleration at centre, front
+    and rear, gap) change by less than the settling tolerance over
+    :data:`SETTLING_CHECKS` successive periods (:func:`run_train`). ``settling_change`` is
+    the largest relative change over those periods, ``settled_spans`` how far the train's
+    front is onto the chain [spans] where the reported period starts and ``settled``
+    whether the tolerance was met (False only when asked not to raise). The maximum midspan
+    deflection is the steady-state one: the largest at any midspan over the last two
+    periods; ``max_midspan_deflection_run_over_ystar`` is the largest over the whole run
+    (it adds the entry transient).
     """
 
     max_midspan_deflection_over_ystar: float
@@ -158,15 +171,22 @@ class TrainRun:
     gap_rms_m: float
     settling_change: float = 0.0
     max_midspan_deflection_run_over_ystar: float = float("nan")
+    settled_spans: float = float("nan")
+    settled: bool = True
 
     @property
     def worst_acc_rms_g(self) -> float:
         return max(self.acc_rms_g_center, self.acc_rms_g_front, self.acc_rms_g_rear)
 
 
-#: spans the train's rear is onto the chain when the settling check starts: enough for
-#: the RMS of every Section 5.3 case to change by < 1 % from one period to the next
-SETTLING_SPANS = 15
+#: largest relative change of the reported RMS values (acceleration at centre, front and
+#: rear, gap) from one guideway period to the next for a train run to count as settled
+SETTLING_TOLERANCE = 5e-3
+#: successive period-to-period changes that must all be within the tolerance (the
+#: transients beat, so one small change can be a coincidence)
+SETTLING_CHECKS = 3
+#: the most spans the train's front runs onto the chain looking for the steady state
+MAX_SETTLING_SPANS = 80
 
 
 def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
@@ -186,55 +206,172 @@ def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
     )
 
 
+def _reported(window: Any) -> npt.NDArray[np.float64]:
+    """(centre, front, rear) RMS acceleration [g], worst car, and the largest RMS gap [m]
+    of a :class:`~guideway.solvers.coupled.CoupledWindow`."""
+    acc = window.rms["acceleration"]
+    loc = acc.point_location.values
+    values = [float(acc.values[loc == k].max()) / G for k in ("center", "s1", "s6")]
+    return np.array([*values, float(window.rms["gap"].values.max())])
+
+
+def _changes(values: Sequence[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:
+    """Largest relative change of the reported values from each period to the next."""
+    v = np.asarray(values)
+    return np.max(np.abs(v[1:] / v[:-1] - 1.0), axis=1)
+
+
+class _Settling:
+    """``stop_when`` of a train run: settled once the last :data:`SETTLING_CHECKS`
+    period-to-period changes are all within ``tolerance`` (``None``: never stop)."""
+
+    def __init__(self, tolerance: float | None) -> None:
+        self.tolerance = tolerance
+        self.values: list[npt.NDArray[np.float64]] = []
+
+    def __call__(self, windows: tuple[Any, ...]) -> bool:
+        self.values += [_reported(w) for w in windows[len(self.values) :]]
+        return self.tolerance is not None and self.change() <= self.tolerance
+
+    def change(self) -> float:
+        if len(self.values) <= SETTLING_CHECKS:
+            return math.inf
+        return float(_changes(self.values)[-SETTLING_CHECKS:].max())
+
+
 def run_train(
     model: str, f_u_hz: float, span_type: str, train_cars: int, y_star_m: float,
     f_star_hz: float | None = None, speed_m_per_s: float = SPEED, irregularity: Any = None,
+    *, settling_tolerance: float = SETTLING_TOLERANCE, settling_spans: int | None = None,
+    max_settling_spans: int = MAX_SETTLING_SPANS, on_unsettled: str = "raise",
 ) -> TrainRun:  # fmt: skip
     """One [NMI92 §5.3] run: a train of ``train_cars`` six-suspension cars (125 m/s by default)
     over a chain of single spans or two-span continuous beams, optionally with an
-    ``irregularity`` profile (span-periodic, measured or a sampled random one)."""
+    ``irregularity`` profile (span-periodic, measured or a sampled random one).
+
+    The steady state is found by convergence: one guideway period after another until the
+    reported RMS values change by at most ``settling_tolerance`` (relative) over
+    :data:`SETTLING_CHECKS` successive periods, with the train's front at most
+    ``max_settling_spans`` onto the chain; not settled by then: a SolverError, or with
+    ``on_unsettled="flag"`` the last period's values with ``settled=False``. An irregular
+    (not span-periodic) profile never repeats, so its runs are not searched: they use
+    ``settling_spans`` (default: where the same train on the smooth chain settles,
+    :func:`settling_spans_for`) and report the period starting there.
+    """
     speed = check_positive("speed_m_per_s", speed_m_per_s)
+    check_positive("settling_tolerance", settling_tolerance)
+    if on_unsettled not in ("raise", "flag"):
+        raise GuidewayValueError("on_unsettled", on_unsettled, "must be 'raise' or 'flag'")
     span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
+    if irregularity is not None and settling_spans is None:
+        settling_spans = settling_spans_for(
+            model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed,
+            settling_tolerance=settling_tolerance, max_settling_spans=max_settling_spans,
+        )  # fmt: skip
+    chain = _Chain.of(span, span_type, train_cars, max_settling_spans, settling_spans)
     car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
     train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
-    n_spans, n_modes = (1, 6) if span_type == "single" else (2, 12)
-    period_m = n_spans * NMI92_FLEX_SPAN_M  # the repeating beam unit
-    train_length = NMI92_FLEX_SPAN_M * train_cars
-    # windows: two guideway periods from when the rear of the train is SETTLING_SPANS in
-    # (the first checks the settling, the second gives the RMS); the run ends there, with
-    # the train's front a span short of the chain's end
-    total_spans = SETTLING_SPANS + 2 * n_spans + train_cars + 1
-    guideway = Guideway(
-        beam=ContinuousBeam(span=span, n_spans=n_spans, n_modes=n_modes),
-        n_beams=math.ceil(total_spans / n_spans),
-    )
-    t0 = (SETTLING_SPANS * NMI92_FLEX_SPAN_M + train_length) / speed
-    period_s = period_m / speed
-    res = CoupledSolver(standard_gravity=G, store_history=False).solve(
-        train, guideway, speed_m_per_s=speed, duration_s=t0 + 2 * period_s,
-        irregularity=irregularity,
-        windows_s=[(t0, t0 + period_s), (t0 + period_s, t0 + 2 * period_s)],
+    solver = CoupledSolver(standard_gravity=G, store_history=False)
+    # a whole number of steps per span: every period's window starts and ends on a sample
+    span_s = NMI92_FLEX_SPAN_M / speed
+    dt = span_s / math.ceil(span_s / solver.time_step(train, chain.guideway, speed_m_per_s=speed))
+    settling = _Settling(None if settling_spans is not None else settling_tolerance)
+    res = dataclasses.replace(solver, time_step_s=dt).solve(
+        train, chain.guideway, speed_m_per_s=speed, irregularity=irregularity,
+        duration_s=chain.windows_s(speed)[-1][1], windows_s=chain.windows_s(speed),
+        stop_when=settling,
     )  # fmt: skip
-    # RMS over the samples of each period (as the histories' trapezoidal RMS)
-    first, second = (w.rms_over_samples for w in res.windows)
-    acc = second["acceleration"]
-    loc = acc.point_location.values
-    per_loc = {k: float(acc.values[loc == k].max()) / G for k in ("center", "s1", "s6")}
-    change = max(
-        float(np.max(np.abs(second[k].values / first[k].values - 1.0)))
-        for k in ("acceleration", "gap")
-    )
+    change = settling.change() if settling_spans is None else float(_changes(settling.values)[-1])
+    settled = settling_spans is not None or change <= settling_tolerance
+    if not settled and on_unsettled == "raise":
+        raise SolverError(
+            f"run_train({model!r}, {f_u_hz:g}, {span_type!r}, {train_cars}, y_star_m="
+            f"{y_star_m:g}): not settled within max_settling_spans={max_settling_spans} "
+            f"(the RMS still changes by {change:.2g} per period, settling_tolerance="
+            f"{settling_tolerance:g}); raise max_settling_spans or pass on_unsettled='flag'"
+        )
+    last = settling.values[-1]
     y_star = span.y_star_m(NMI92_FLEX_VEHICLE_MASS_KG * G)
-    steady = max(float(w.max_deflection_m.max()) for w in res.windows)
+    steady = max(float(w.max_deflection_m.max()) for w in res.windows[-2:])
     return TrainRun(
         max_midspan_deflection_over_ystar=steady / y_star,
-        acc_rms_g_center=per_loc["center"],
-        acc_rms_g_front=per_loc["s1"],
-        acc_rms_g_rear=per_loc["s6"],
-        gap_rms_m=float(second["gap"].values.max()),
-        settling_change=change,
+        acc_rms_g_center=float(last[0]), acc_rms_g_front=float(last[1]),
+        acc_rms_g_rear=float(last[2]), gap_rms_m=float(last[3]), settling_change=change,
         max_midspan_deflection_run_over_ystar=float(res.max_deflection_m.max()) / y_star,
-    )
+        settled_spans=chain.front_spans(len(res.windows) - 1), settled=settled,
+    )  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class _Chain:
+    """The chain of spans of a train run and its period windows: window ``k`` is the
+    guideway period that starts when the train's front is ``first + k`` periods onto it."""
+
+    guideway: Guideway
+    train_cars: int
+    n_spans: int
+    first: int
+    n_windows: int
+
+    @classmethod
+    def of(
+        cls, span: Span, span_type: str, train_cars: int, max_settling_spans: int,
+        settling_spans: int | None,
+    ) -> _Chain:  # fmt: skip
+        if span_type not in ("single", "double"):
+            raise GuidewayValueError("span_type", span_type, "must be 'single' or 'double'")
+        n_spans, n_modes = (1, 6) if span_type == "single" else (2, 12)
+        if settling_spans is None:  # search: from one period in to the cap
+            check_positive("max_settling_spans", max_settling_spans)
+            first, n_windows = 1, max(SETTLING_CHECKS + 1, max_settling_spans // n_spans)
+        else:  # the period before the reported one, and the reported one
+            first = max(
+                1, math.ceil(check_positive("settling_spans", settling_spans) / n_spans) - 1
+            )
+            n_windows = 2
+        # the run ends with the front one period past the last window's start and a span short
+        # of the chain's end
+        spans = (first + n_windows + 1) * n_spans + 1
+        guideway = Guideway(
+            beam=ContinuousBeam(span=span, n_spans=n_spans, n_modes=n_modes),
+            n_beams=math.ceil(spans / n_spans),
+        )
+        return cls(guideway, train_cars, n_spans, first, n_windows)
+
+    def front_spans(self, k: int) -> float:
+        """Spans the front is onto the chain where window ``k`` starts."""
+        return float((self.first + k) * self.n_spans)
+
+    def windows_s(self, speed: float) -> list[tuple[float, float]]:
+        """The period windows [s] (the front reaches the chain at ``cars x span / speed``)."""
+        t = [
+            (self.train_cars + self.front_spans(k)) * NMI92_FLEX_SPAN_M / speed
+            for k in range(self.n_windows + 1)
+        ]
+        return list(itertools.pairwise(t))
+
+
+@functools.lru_cache(maxsize=256)
+def settling_spans_for(
+    model: str, f_u_hz: float, span_type: str, train_cars: int, y_star_m: float,
+    f_star_hz: float | None = None, speed_m_per_s: float = SPEED, *,
+    settling_tolerance: float = SETTLING_TOLERANCE, max_settling_spans: int = MAX_SETTLING_SPANS,
+) -> int:  # fmt: skip
+    """Spans the train's front is onto the smooth chain when its period RMS has settled
+    (:func:`run_train` without irregularity; the start of the reported period)."""
+    run = run_train(
+        model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed_m_per_s,
+        settling_tolerance=settling_tolerance, max_settling_spans=max_settling_spans,
+    )  # fmt: skip
+    return int(run.settled_spans)
+
+
+def train_run_length_m(span_type: str, train_cars: int, settling_spans: int) -> float:
+    """Length [m] from the chain's start that a :func:`run_train` run with ``settling_spans``
+    covers (front to the chain's end): what an irregularity profile must cover."""
+    span = span_for(0.01)
+    chain = _Chain.of(span, span_type, train_cars, MAX_SETTLING_SPANS, settling_spans)
+    return chain.guideway.end_m - chain.guideway.start_m
 
 
 def _window_rms(hist: Any, start_s: float, end_s: float) -> dict[str, npt.NDArray[np.float64]]:
@@ -327,63 +464,129 @@ def _worst(args: tuple[str, float, str, float]) -> tuple[float, float]:
     return run.worst_acc_rms_g, run.gap_rms_m
 
 
+#: the first y* values [m] of the span design: the searched range's ends and one inside
+SPAN_DESIGN_GRID_M = (0.0025, 0.01, 0.025)
+#: relative tolerance of the span design: a limit's y* is accepted once a run within this
+#: of the limit (worst RMS / limit - 1) brackets it
+SPAN_DESIGN_TOLERANCE = 2e-3
+
+
+def _bracket(evals: dict[float, tuple[float, float]], limit: float) -> tuple[float, float] | None:
+    """``(lo, hi)``: the largest evaluated y* within ``limit`` (0 if none) and the smallest
+    evaluated y* above it that exceeds it (None if the limit holds at every y*)."""
+    ok = [y for y in evals if evals[y][0] <= limit]
+    lo = max(ok, default=0.0)
+    above = [y for y in evals if y > lo and evals[y][0] > limit]
+    return (lo, min(above)) if above else None
+
+
+def _log_interpolate(
+    evals: dict[float, tuple[float, float]], pts: Sequence[float], limit: float
+) -> tuple[float, float]:
+    """``(y*, gap)`` at RMS ``limit``: ``log y*`` and ``log gap`` as Lagrange polynomials in
+    ``log RMS`` through the runs at ``pts``."""
+    x = [math.log(evals[p][0]) for p in pts]
+    at = math.log(limit)
+    w = [
+        math.prod((at - x[m]) / (x[k] - x[m]) for m in range(len(x)) if m != k)
+        for k in range(len(x))
+    ]
+    y = math.exp(sum(wk * math.log(p) for wk, p in zip(w, pts, strict=True)))
+    gaps = [evals[p][1] for p in pts]
+    if min(gaps) <= 0.0:
+        return y, gaps[0]
+    return y, math.exp(sum(wk * math.log(g) for wk, g in zip(w, gaps, strict=True)))
+
+
+def _crossing(
+    evals: dict[float, tuple[float, float]], lo: float, hi: float, limit: float
+) -> tuple[float, float]:
+    """y* where the worst RMS reaches ``limit`` between ``lo`` and ``hi``, and the RMS gap
+    there: interpolated in log-log through the bracket and the run next to it (quadratic;
+    exact for a power law), else through the bracket alone (linear from 0 when ``lo`` is
+    0)."""
+    a_hi, gap_hi = evals[hi]
+    if lo == 0.0:
+        return hi * limit / a_hi, gap_hi * limit / a_hi
+    ys = sorted(evals)
+    i, j = ys.index(lo), ys.index(hi)
+    near = [ys[k] for k in (i - 1, j + 1) if 0 <= k < len(ys) and evals[ys[k]][0] > 0.0]
+    near.sort(key=lambda y: abs(math.log(y / (lo if y < lo else hi))))
+    pts = [lo, hi, *near[:1]]
+    rms = sorted(evals[p][0] for p in pts)
+    if len(pts) == 3 and rms[0] < rms[1] < rms[2]:
+        y, gap = _log_interpolate(evals, pts, limit)
+        if lo < y < hi:
+            return y, gap
+    return _log_interpolate(evals, [lo, hi], limit)
+
+
 def span_design(
     model: str,
     f_u_hz: float,
     span_type: str,
     limits_g: Sequence[float] = (0.04, 0.06, 0.08),
     *,
-    y_star_grid_m: Sequence[float] = (0.0025, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.02, 0.025),
-    refinements: int = 3,
+    y_star_grid_m: Sequence[float] = SPAN_DESIGN_GRID_M,
+    tolerance: float = SPAN_DESIGN_TOLERANCE,
+    max_iterations: int = 10,
     workers: int | None = None,
     worst: Callable[[tuple[str, float, str, float]], tuple[float, float]] | None = None,
 ) -> pd.DataFrame:
     """Largest ``y*`` (least stiffness) at which the worst RMS acceleration over front,
     centre and rear of every car of a three-car train stays within each limit
-    [NMI92 Table 5.3], searched up to 2.5 cm: a grid, then bisection between the last
-    passing and the first failing grid point (``refinements`` steps). ``y_star_cm`` is NaN
-    when the limit holds up to 2.5 cm (the report's ">2.5"). ``worst`` maps
+    [NMI92 Table 5.3], searched up to the grid's largest ``y*`` (2.5 cm).
+
+    The runs serve all limits: from the grid, each limit is bracketed by the largest
+    passing and the next failing ``y*`` run so far and a run is made where ``log RMS``
+    interpolated in ``log y*`` reaches it (regula falsi; the limits' runs of one round
+    together); a limit is done when a run within ``tolerance`` of it (relative) ends its
+    bracket, and its ``y*`` and RMS gap are interpolated there. ``y_star_cm`` is NaN when
+    the limit holds up to the largest ``y*`` (the report's ">2.5"). ``worst`` maps
     ``(model, f_u, span_type, y*)`` to (worst RMS acceleration [g], RMS gap [m]); by default
-    a three-car coupled run."""
+    a three-car coupled run (:func:`run_train`). The RMS is taken to grow with ``y*``
+    between runs.
+    """
+    check_positive("tolerance", tolerance)
     evaluate = worst or _worst
-    grid = sorted(y_star_grid_m)
-    jobs = [(model, f_u_hz, span_type, y) for y in grid]
-    values = (
-        _map(evaluate, jobs, workers or default_workers())
-        if worst is None
-        else [evaluate(j) for j in jobs]
-    )
-    evals = dict(zip(grid, values, strict=True))
-    rows = []
-    for limit in limits_g:
-        ok = [y for y in grid if evals[y][0] <= limit]
-        if len(ok) == len(grid):
-            rows.append({"rms_limit_g": limit, "y_star_cm": np.nan, "gap_rms_over_ystar": np.nan})
-            continue
-        if not ok:
-            lo, hi = 0.0, grid[0]
-        else:
-            lo = max(ok)
-            hi = (
-                min(y for y in grid if y > lo and evals[y][0] > limit)
-                if any(y > lo and evals[y][0] > limit for y in grid)
-                else grid[-1]
-            )
-        for _ in range(refinements):
-            mid = 0.5 * (lo + hi)
-            evals[mid] = evaluate((model, f_u_hz, span_type, mid))
-            lo, hi = (mid, hi) if evals[mid][0] <= limit else (lo, mid)
-        # linear interpolation of the worst RMS between lo and hi for the crossing
-        a_lo = evals[lo][0] if lo in evals else 0.0
-        a_hi = evals[hi][0]
-        y = lo + (hi - lo) * (limit - a_lo) / (a_hi - a_lo) if a_hi > a_lo else lo
-        gap_lo = evals[lo][1] if lo in evals else 0.0
-        gap = gap_lo + (evals[hi][1] - gap_lo) * (y - lo) / (hi - lo)
-        rows.append({"rms_limit_g": limit, "y_star_cm": y * 100, "gap_rms_over_ystar": gap / y})
+
+    def run(ys: Sequence[float]) -> None:
+        jobs = [(model, f_u_hz, span_type, y) for y in ys]
+        n = 1 if worst is not None else workers or default_workers()
+        evals.update(zip(ys, _map(evaluate, jobs, n), strict=True))
+
+    evals: dict[float, tuple[float, float]] = {}
+    run(sorted({float(check_positive("y_star_grid_m", y)) for y in y_star_grid_m}))
+    done: dict[float, tuple[float, float]] = {}
+    for _ in range(max_iterations):
+        todo = []
+        for limit in (lim for lim in limits_g if lim not in done):
+            bracket = _bracket(evals, limit)
+            if bracket is None:
+                done[limit] = (math.nan, math.nan)
+            elif min(abs(evals[y][0] / limit - 1.0) for y in bracket if y > 0) <= tolerance:
+                done[limit] = _crossing(evals, *bracket, limit)
+            else:
+                todo.append(_crossing(evals, *bracket, limit)[0])
+        if not todo:
+            break
+        run(sorted(set(todo) - set(evals)))
+    else:
+        raise SolverError(
+            f"span_design({model!r}, {f_u_hz:g}, {span_type!r}): limits "
+            f"{[lim for lim in limits_g if lim not in done]} not found within "
+            f"max_iterations={max_iterations} (tolerance={tolerance:g})"
+        )
+    rows = [
+        {"rms_limit_g": lim, "y_star_cm": done[lim][0] * 100,
+         "gap_rms_over_ystar": done[lim][1] / done[lim][0]}
+        for lim in limits_g
+    ]  # fmt: skip
     out = pd.DataFrame(rows)
     out.insert(0, "span_type", span_type)
     out.insert(0, "f_u_hz", f_u_hz)
     out.insert(0, "model", model)
+    out.attrs["runs"] = len(evals)
     return out
 
 
@@ -402,6 +605,8 @@ def table_5_3(
         workers or default_workers(),
         _reporter(progress, "Table 5.3", len(cases)),
     )
-    return pd.concat(frames, ignore_index=True)[
+    out = pd.concat(frames, ignore_index=True)[
         ["model", "f_u_hz", "span_type", "rms_limit_g", "y_star_cm", "gap_rms_over_ystar"]
     ]
+    out.attrs["runs"] = sum(f.attrs.get("runs", 0) for f in frames)
+    return out

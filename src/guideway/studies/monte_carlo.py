@@ -369,14 +369,17 @@ class _FlexSetup:
     wavelength_band_m: tuple[float, float]
     spacing_m: float
     amplitudes: str
+    #: where the train on the smooth chain settles (flexible.settling_spans_for)
+    settling_spans: int
 
 
 def _flex_run(setup: _FlexSetup, resolved: dict[str, Any]) -> dict[str, float]:
-    from guideway.studies.flexible import NMI92_FLEX_SPAN_M, SETTLING_SPANS, run_train
+    from guideway.studies.flexible import NMI92_FLEX_SPAN_M, run_train, train_run_length_m
 
     seed = int(resolved["seed"])
-    # the run: settling spans, two periods of (at most) two spans, the train, margins
-    length = (SETTLING_SPANS + 4 + 2 * setup.train_cars + 6) * NMI92_FLEX_SPAN_M
+    # the run (settling spans of the smooth chain, two periods, the train) and margins
+    run_m = train_run_length_m(setup.span_type, setup.train_cars, setup.settling_spans)
+    length = run_m + (setup.train_cars + 6) * NMI92_FLEX_SPAN_M
     prof = sample_profile(
         setup.spectrum,
         length,
@@ -388,7 +391,7 @@ def _flex_run(setup: _FlexSetup, resolved: dict[str, Any]) -> dict[str, float]:
     )
     run = run_train(
         setup.model, setup.f_u_hz, setup.span_type, setup.train_cars, setup.y_star_m,
-        irregularity=prof,
+        irregularity=prof, settling_spans=setup.settling_spans,
     )  # fmt: skip
     return {
         f"acc_rms_g|center|{seed}": run.acc_rms_g_center,
@@ -422,10 +425,13 @@ def monte_carlo_flexible(
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 2:
         raise GuidewayValueError("n_runs", n_runs, "must be an integer >= 2")
     _check_common(amplitudes, 1)
+    from guideway.studies.flexible import settling_spans_for
+
     setup = _FlexSetup(
         model=model, f_u_hz=f_u_hz, span_type=span_type, train_cars=train_cars,
         y_star_m=y_star_m, spectrum=spectrum, wavelength_band_m=wavelength_band_m,
         spacing_m=spacing_m, amplitudes=amplitudes,
+        settling_spans=settling_spans_for(model, f_u_hz, span_type, train_cars, y_star_m),
     )  # fmt: skip
     seeds = list(range(seed, seed + n_runs))
     digest = _digest(setup)

@@ -117,7 +117,7 @@ def test_report_shows_only_this_runs_results(tmp_path):
 def _fake_section_5_3(**kwargs):
     from guideway.studies.flexible import SECTION_5_3_COLUMNS
 
-    row = ["II", 3.5, "single", 1, 0.5, 9.4, 0.53, 0.67, 0.007, 0.03, 0.031, 0.001]
+    row = ["II", 3.5, "single", 1, 0.5, 9.4, 0.53, 0.67, 0.007, 0.03, 0.031, 0.001, 16.0, 0.003]
     return pd.DataFrame([row], columns=SECTION_5_3_COLUMNS)
 
 

@@ -202,3 +202,19 @@ def test_train_runs_settle_by_convergence_over_successive_periods():
     assert flagged.settled_spans == 8
     with pytest.raises(GuidewayValueError, match="on_unsettled"):
         run_train(*case, on_unsettled="ignore")
+
+
+def test_run_trains_steps_cases_together_with_the_results_of_run_train():
+    """Issue 13: cases sharing a structure in one batch (each its own step and settling
+    stop) give the results of run_train one by one."""
+    from guideway.studies.flexible import run_trains
+
+    cases = [("II", 3.5, "single", 1, 0.005, 9.4), ("II", 3.5, "single", 1, 0.015, 5.4),
+             ("IV", 3.5, "single", 1, 0.01, 6.7)]  # fmt: skip
+    batch = run_trains(cases)
+    for case, got in zip(cases, batch, strict=True):
+        want = run_train(*case)
+        assert got.settled_spans == want.settled_spans
+        for name in ("acc_rms_g_center", "acc_rms_g_front", "acc_rms_g_rear", "gap_rms_m",
+                     "max_midspan_deflection_over_ystar"):  # fmt: skip
+            assert getattr(got, name) == pytest.approx(getattr(want, name), rel=1e-9)

@@ -192,6 +192,8 @@ class CoupledCase:
     irregularity: GuidewayProfile | None = None
     windows_s: tuple[tuple[float, float], ...] = ()
     stop_when: StopWhen | None = None
+    #: this case's step [s] (default: the solver's ``time_step_s`` or its default step)
+    time_step_s: float | None = None
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -371,7 +373,8 @@ class CoupledSolver:
             model, guideway, speed_m_per_s=speed, origin0_m=origin0, irregularity=irregularity,
             coupling=self.coupling, standard_gravity=self.standard_gravity,
         )  # fmt: skip
-        return system, self._plan(system, duration, case.window_s, case.windows_s)
+        plan = self._plan(system, duration, case.window_s, case.windows_s, case.time_step_s)
+        return system, plan
 
     def time_step(self, vehicle: Car | Train, guideway: Guideway, *, speed_m_per_s: float) -> float:
         """The step [s] a run of ``vehicle`` over ``guideway`` at ``speed_m_per_s`` uses:
@@ -395,10 +398,15 @@ class CoupledSolver:
 
     def _plan(
         self, system: CoupledSystem, duration: float, window_s: tuple[float, float] | None,
-        windows_s: Sequence[tuple[float, float]],
+        windows_s: Sequence[tuple[float, float]], time_step_s: float | None = None,
     ) -> _RunPlan:  # fmt: skip
-        """The step (given or :func:`default_time_step`), the steps and the windows."""
-        dt = self._time_step(system.model, system.guideway, system.speed_m_per_s)
+        """The step (the case's, the solver's or :func:`default_time_step`), the steps and
+        the windows."""
+        dt = (
+            check_positive("time_step_s", time_step_s)
+            if time_step_s is not None
+            else self._time_step(system.model, system.guideway, system.speed_m_per_s)
+        )
         # a shortened final step ends the run at duration_s exactly
         n_steps = max(1, int(np.ceil(duration / dt - 1e-9)))
         windows = [_window("window_s", (0.0, duration) if window_s is None else window_s, duration)]

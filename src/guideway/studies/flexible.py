@@ -35,7 +35,7 @@ from guideway.models.parameter_sets import (
     nmi92_flex_design,
 )
 from guideway.models.vehicle import Train
-from guideway.solvers.coupled import CoupledSolver
+from guideway.solvers.coupled import CoupledCase, CoupledSolver
 from guideway.solvers.moving_load import pressure_load_max_deflection
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "TrainRun",
     "pressure_figure",
     "run_train",
+    "run_trains",
     "section_5_3",
     "settling_spans_for",
     "span_design",
@@ -258,48 +259,116 @@ def run_train(
     ``settling_spans`` (default: where the same train on the smooth chain settles,
     :func:`settling_spans_for`) and report the period starting there.
     """
-    speed = check_positive("speed_m_per_s", speed_m_per_s)
+    case = (model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed_m_per_s)
+    return run_trains(
+        [case], irregularity=irregularity, settling_tolerance=settling_tolerance,
+        settling_spans=settling_spans, max_settling_spans=max_settling_spans,
+        on_unsettled=on_unsettled,
+    )[0]  # fmt: skip
+
+
+def run_trains(
+    cases: Sequence[tuple[Any, ...]], *, irregularity: Any = None,
+    settling_tolerance: float = SETTLING_TOLERANCE, settling_spans: int | None = None,
+    max_settling_spans: int = MAX_SETTLING_SPANS, on_unsettled: str = "raise",
+) -> list[TrainRun]:  # fmt: skip
+    """:func:`run_train` of every case (its positional arguments ``(model, f_u_hz,
+    span_type, train_cars, y_star_m[, f_star_hz[, speed_m_per_s]])``, the options shared):
+    the cases sharing a structure (model, span type, cars) are stepped together
+    (:meth:`~guideway.solvers.coupled.CoupledSolver.solve_batch`), each with its own step,
+    settling and stop; the results equal those of :func:`run_train` one by one."""
     check_positive("settling_tolerance", settling_tolerance)
     if on_unsettled not in ("raise", "flag"):
         raise GuidewayValueError("on_unsettled", on_unsettled, "must be 'raise' or 'flag'")
-    span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
-    if irregularity is not None and settling_spans is None:
-        settling_spans = settling_spans_for(
-            model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed,
-            settling_tolerance=settling_tolerance, max_settling_spans=max_settling_spans,
-        )  # fmt: skip
-    chain = _Chain.of(span, span_type, train_cars, max_settling_spans, settling_spans)
-    car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
-    train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
+    jobs = [
+        _TrainJob.of(tuple(c), irregularity, settling_tolerance, settling_spans, max_settling_spans)
+        for c in cases
+    ]
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for i, job in enumerate(jobs):
+        groups.setdefault(job.structure, []).append(i)
+    out: list[TrainRun | None] = [None] * len(jobs)
     solver = CoupledSolver(standard_gravity=G, store_history=False)
-    # a whole number of steps per span: every period's window starts and ends on a sample
-    span_s = NMI92_FLEX_SPAN_M / speed
-    dt = span_s / math.ceil(span_s / solver.time_step(train, chain.guideway, speed_m_per_s=speed))
-    settling = _Settling(None if settling_spans is not None else settling_tolerance)
-    res = dataclasses.replace(solver, time_step_s=dt).solve(
-        train, chain.guideway, speed_m_per_s=speed, irregularity=irregularity,
-        duration_s=chain.windows_s(speed)[-1][1], windows_s=chain.windows_s(speed),
-        stop_when=settling,
-    )  # fmt: skip
-    change = settling.change() if settling_spans is None else float(_changes(settling.values)[-1])
-    settled = settling_spans is not None or change <= settling_tolerance
-    if not settled and on_unsettled == "raise":
-        raise SolverError(
-            f"run_train({model!r}, {f_u_hz:g}, {span_type!r}, {train_cars}, y_star_m="
-            f"{y_star_m:g}): not settled within max_settling_spans={max_settling_spans} "
-            f"(the RMS still changes by {change:.2g} per period, settling_tolerance="
-            f"{settling_tolerance:g}); raise max_settling_spans or pass on_unsettled='flag'"
-        )
-    last = settling.values[-1]
-    y_star = span.y_star_m(NMI92_FLEX_VEHICLE_MASS_KG * G)
-    steady = max(float(w.max_deflection_m.max()) for w in res.windows[-2:])
-    return TrainRun(
-        max_midspan_deflection_over_ystar=steady / y_star,
-        acc_rms_g_center=float(last[0]), acc_rms_g_front=float(last[1]),
-        acc_rms_g_rear=float(last[2]), gap_rms_m=float(last[3]), settling_change=change,
-        max_midspan_deflection_run_over_ystar=float(res.max_deflection_m.max()) / y_star,
-        settled_spans=chain.front_spans(len(res.windows) - 1), settled=settled,
-    )  # fmt: skip
+    for idx in groups.values():
+        responses = solver.solve_batch([jobs[i].case for i in idx]).responses
+        for i, res in zip(idx, responses, strict=True):
+            out[i] = jobs[i].result(res, on_unsettled)
+    return [r for r in out if r is not None]
+
+
+@dataclasses.dataclass(frozen=True)
+class _TrainJob:
+    """One train run prepared: its case for the coupled solver and its settling watch."""
+
+    args: tuple[Any, ...]
+    span: Span
+    chain: _Chain
+    settling: _Settling
+    case: CoupledCase
+    tolerance: float
+    fixed: bool
+    max_settling_spans: int
+
+    @classmethod
+    def of(
+        cls, args: tuple[Any, ...], irregularity: Any, tolerance: float,
+        settling_spans: int | None, max_settling_spans: int,
+    ) -> _TrainJob:  # fmt: skip
+        model, f_u_hz, span_type, train_cars, y_star_m = args[:5]
+        f_star_hz = args[5] if len(args) > 5 else None
+        speed = check_positive("speed_m_per_s", args[6] if len(args) > 6 else SPEED)
+        span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
+        if irregularity is not None and settling_spans is None:
+            settling_spans = settling_spans_for(
+                model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed,
+                settling_tolerance=tolerance, max_settling_spans=max_settling_spans,
+            )  # fmt: skip
+        chain = _Chain.of(span, span_type, train_cars, max_settling_spans, settling_spans)
+        car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
+        train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
+        solver = CoupledSolver(standard_gravity=G, store_history=False)
+        # a whole number of steps per span: every period's window starts and ends on a sample
+        span_s = NMI92_FLEX_SPAN_M / speed
+        n = math.ceil(span_s / solver.time_step(train, chain.guideway, speed_m_per_s=speed))
+        settling = _Settling(None if settling_spans is not None else tolerance)
+        windows = tuple(chain.windows_s(speed))
+        case = CoupledCase(
+            vehicle=train, guideway=chain.guideway, speed_m_per_s=speed,
+            irregularity=irregularity, duration_s=windows[-1][1], windows_s=windows,
+            stop_when=settling, time_step_s=span_s / n,
+        )  # fmt: skip
+        return cls((model, f_u_hz, span_type, train_cars, y_star_m), span, chain, settling,
+                   case, tolerance, settling_spans is not None, max_settling_spans)  # fmt: skip
+
+    @property
+    def structure(self) -> tuple[Any, ...]:
+        """What the runs stepped together share."""
+        return (*self.args[:4], self.chain.guideway.n_beams)
+
+    def result(self, res: Any, on_unsettled: str) -> TrainRun:
+        """The :class:`TrainRun` of the finished run ``res``."""
+        values = self.settling.values
+        change = float(_changes(values)[-1]) if self.fixed else self.settling.change()
+        settled = self.fixed or change <= self.tolerance
+        if not settled and on_unsettled == "raise":
+            model, f_u_hz, span_type, train_cars, y_star_m = self.args
+            raise SolverError(
+                f"run_train({model!r}, {f_u_hz:g}, {span_type!r}, {train_cars}, y_star_m="
+                f"{y_star_m:g}): not settled within max_settling_spans="
+                f"{self.max_settling_spans} (the RMS still changes by {change:.2g} per "
+                f"period, settling_tolerance={self.tolerance:g}); raise max_settling_spans "
+                "or pass on_unsettled='flag'"
+            )
+        last = values[-1]
+        y_star = self.span.y_star_m(NMI92_FLEX_VEHICLE_MASS_KG * G)
+        steady = max(float(w.max_deflection_m.max()) for w in res.windows[-2:])
+        return TrainRun(
+            max_midspan_deflection_over_ystar=steady / y_star,
+            acc_rms_g_center=float(last[0]), acc_rms_g_front=float(last[1]),
+            acc_rms_g_rear=float(last[2]), gap_rms_m=float(last[3]), settling_change=change,
+            max_midspan_deflection_run_over_ystar=float(res.max_deflection_m.max()) / y_star,
+            settled_spans=self.chain.front_spans(len(res.windows) - 1), settled=settled,
+        )  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -388,8 +457,36 @@ def _window_rms(hist: Any, start_s: float, end_s: float) -> dict[str, npt.NDArra
     return out
 
 
-def _section_case(args: tuple[str, float, str, int, float, float]) -> TrainRun:
-    return run_train(*args)
+def _batch(cases: Sequence[tuple[Any, ...]]) -> list[TrainRun]:
+    return run_trains(cases)
+
+
+def _run_batches(
+    cases: Sequence[tuple[Any, ...]], workers: int, progress: ProgressCallback | None = None,
+    label: str = "",
+) -> list[TrainRun]:  # fmt: skip
+    """:func:`run_trains` of ``cases``: one batch per structure (model, f_u, span type,
+    cars), halved until there are ``workers`` batches, the batches over ``workers``
+    processes; ``progress`` hears the cases of the finished batches."""
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for i, case in enumerate(cases):
+        groups.setdefault(tuple(case[:4]), []).append(i)
+    batches = list(groups.values())
+    while len(batches) < workers and max(len(b) for b in batches) > 1:
+        big = max(batches, key=len)
+        batches.remove(big)
+        batches += [big[: len(big) // 2], big[len(big) // 2 :]]
+    sizes = np.cumsum(sorted(len(b) for b in batches))
+    on_done = None
+    if progress is not None:
+        progress(label, 0, len(cases))
+        on_done = lambda n: progress(label, int(sizes[n - 1]), len(cases))  # noqa: E731
+    runs = _map(_batch, [[cases[i] for i in b] for b in batches], workers, on_done)
+    out: list[TrainRun | None] = [None] * len(cases)
+    for batch, got in zip(batches, runs, strict=True):
+        for i, run in zip(batch, got, strict=True):
+            out[i] = run
+    return [r for r in out if r is not None]
 
 
 def section_5_3(
@@ -408,12 +505,7 @@ def section_5_3(
             for cars in (1, 3)
             for y_star, f_star in NMI92_FLEX_SPANS
         ]
-    runs = _map(
-        _section_case,
-        list(cases),
-        workers or default_workers(),
-        _reporter(progress, "Section 5.3", len(cases)),
-    )
+    runs = _run_batches(list(cases), workers or default_workers(), progress, "Section 5.3")
     rows = []
     for (model, f_u, span_type, cars, y_star, f_star), run in zip(cases, runs, strict=True):
         rows.append(
@@ -427,11 +519,6 @@ def section_5_3(
     return pd.DataFrame(rows, columns=SECTION_5_3_COLUMNS)
 
 
-def _speed_case(args: tuple[str, float, str, int, float, float]) -> TrainRun:
-    model, f_u, span_type, cars, y_star, speed = args
-    return run_train(model, f_u, span_type, cars, y_star, speed_m_per_s=speed)
-
-
 def train_speed_sweep(
     model: str,
     f_u_hz: float,
@@ -443,8 +530,8 @@ def train_speed_sweep(
     workers: int | None = None,
 ) -> pd.DataFrame:
     """Train metrics versus speed (crossing-frequency ratio) on one span design."""
-    cases = [(model, f_u_hz, span_type, train_cars, y_star_m, v) for v in speeds_m_per_s]
-    runs = _map(_speed_case, cases, workers or default_workers())
+    cases = [(model, f_u_hz, span_type, train_cars, y_star_m, None, v) for v in speeds_m_per_s]
+    runs = _run_batches(cases, workers or default_workers())
     span = span_for(y_star_m)
     return pd.DataFrame(
         [
@@ -456,12 +543,6 @@ def train_speed_sweep(
             for v, run in zip(speeds_m_per_s, runs, strict=True)
         ]
     )
-
-
-def _worst(args: tuple[str, float, str, float]) -> tuple[float, float]:
-    model, f_u, span_type, y_star = args
-    run = run_train(model, f_u, span_type, 3, y_star)
-    return run.worst_acc_rms_g, run.gap_rms_m
 
 
 #: the first y* values [m] of the span design: the searched range's ends and one inside
@@ -544,16 +625,19 @@ def span_design(
     bracket, and its ``y*`` and RMS gap are interpolated there. ``y_star_cm`` is NaN when
     the limit holds up to the largest ``y*`` (the report's ">2.5"). ``worst`` maps
     ``(model, f_u, span_type, y*)`` to (worst RMS acceleration [g], RMS gap [m]); by default
-    a three-car coupled run (:func:`run_train`). The RMS is taken to grow with ``y*``
-    between runs.
+    a three-car coupled run (:func:`run_trains`: a round's runs stepped together, over
+    ``workers`` processes). The RMS is taken to grow with ``y*`` between runs.
     """
     check_positive("tolerance", tolerance)
-    evaluate = worst or _worst
 
     def run(ys: Sequence[float]) -> None:
-        jobs = [(model, f_u_hz, span_type, y) for y in ys]
-        n = 1 if worst is not None else workers or default_workers()
-        evals.update(zip(ys, _map(evaluate, jobs, n), strict=True))
+        if worst is not None:
+            values = [worst((model, f_u_hz, span_type, y)) for y in ys]
+        else:  # the runs of a round stepped together
+            trains = [(model, f_u_hz, span_type, 3, y) for y in ys]
+            runs = _run_batches(trains, workers or default_workers())
+            values = [(r.worst_acc_rms_g, r.gap_rms_m) for r in runs]
+        evals.update(zip(ys, values, strict=True))
 
     evals: dict[float, tuple[float, float]] = {}
     run(sorted({float(check_positive("y_star_grid_m", y)) for y in y_star_grid_m}))

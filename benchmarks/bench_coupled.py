@@ -5,7 +5,8 @@ Case: one six-suspension Model II car ([NMI92 Table 5.2], f_u = 3.5 Hz) crossing
 implementation integrates the same equations (module docstring of
 ``guideway.solvers.coupled``) in first-order form with ``scipy.integrate.solve_ivp``
 (RK45, rtol 1e-8, atol 1e-12), assembling the time-varying matrices at every evaluation.
-Printed: both times, the ratio, and the relative differences of the peak values (largest
+Printed: both times, the ratio (and the ratio of CPU times, which a shared machine's load
+disturbs less), and the relative differences of the peak values (largest
 midspan deflection, peak body accelerations, peak gaps); they must agree within 1e-3.
 Both are timed after a warm-up run of each on one span (one-time costs such as the lazy
 imports of the first labelled result are not the solver's). ``--repeat N`` times each N
@@ -152,11 +153,12 @@ def main() -> None:
     warm = Guideway(beam=ContinuousBeam(span=span, n_modes=6), n_beams=1)
     solver.solve(car, warm, speed_m_per_s=V)  # warm-up (not timed)
 
-    times_ours, times_ref = [], []
+    times_ours, times_ref, cpu_ours, cpu_ref = [], [], [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = solver.solve(car, guideway, speed_m_per_s=V)
         times_ours.append(time.perf_counter() - t0)
+        cpu_ours.append(time.process_time() - c0)
     t_ours = min(times_ours)
     duration = res.window_s[1]
     model = assemble(car)
@@ -170,9 +172,10 @@ def main() -> None:
     }
     reference_peaks(car, warm, 0.05, origin0)  # warm-up (not timed)
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ref = reference_peaks(car, guideway, duration, origin0)
         times_ref.append(time.perf_counter() - t0)
+        cpu_ref.append(time.process_time() - c0)
     t_ref = min(times_ref)
     print(f"case: six-suspension Model II car, {args.spans} single spans, y* 0.5 cm, 125 m/s")
     print(f"guideway CoupledSolver : {t_ours:8.2f} s (step {res.time_step_s * 1e3:.3f} ms)")
@@ -181,6 +184,9 @@ def main() -> None:
     if args.repeat > 1:
         ratios = ", ".join(f"{b / a:.1f}x" for a, b in zip(times_ours, times_ref, strict=True))
         print(f"  run by run           : {ratios}")
+    # CPU time of this process: less sensitive than wall time to a shared machine's load
+    print(f"speed-up in CPU time   : {min(cpu_ref) / min(cpu_ours):8.1f}x "
+          f"({min(cpu_ours):.3f} s vs {min(cpu_ref):.2f} s)")  # fmt: skip
     worst = 0.0
     for key in ours:
         rel = float(np.max(np.abs(ours[key] / ref[key] - 1)))

@@ -36,7 +36,7 @@ def _same_as_one_by_one(solver: CoupledSolver, cases: list[CoupledCase], rtol: f
         one = solver.solve(
             case.vehicle, case.guideway, speed_m_per_s=case.speed_m_per_s,
             run_in_m=case.run_in_m, duration_s=case.duration_s, window_s=case.window_s,
-            irregularity=case.irregularity, windows_s=case.windows_s,
+            irregularity=case.irregularity, windows_s=case.windows_s, stop_when=case.stop_when,
         )  # fmt: skip
         for name in one.rms.data_vars:
             _close(one.rms[name].values, batch.rms[name].isel(case=i).values, rtol)
@@ -160,3 +160,34 @@ def test_cases_of_another_structure_and_bad_arguments_are_refused_by_name():
                            labels=["a", "b"])  # fmt: skip
     with pytest.raises(GuidewayValueError, match="speed_m_per_s"):
         solver.solve_batch([CoupledCase(vehicle=car, guideway=single, speed_m_per_s=-1.0)])
+
+
+def test_each_case_of_a_batch_stops_on_its_own_rule():
+    """``stop_when`` per case: a case stops at the end of the window its rule names, the
+    others run on; each equals its single run with the same rule."""
+    car = nmi92_flex_car(nmi92_flex_design("II", 3.5))
+    windows = tuple((k * 0.2, (k + 1) * 0.2) for k in range(1, 5))
+
+    def after(n: int):
+        return lambda done: len(done) == n
+
+    cases = [
+        CoupledCase(vehicle=car, guideway=Guideway(beam=ContinuousBeam(span=span_for(y),
+                    n_modes=6), n_beams=6), speed_m_per_s=V, duration_s=1.1,
+                    windows_s=windows, stop_when=rule)
+        for y, rule in ((0.01, after(2)), (0.005, None), (0.02, after(1)),
+                        (0.01, lambda done: False))
+    ]  # fmt: skip
+    solver = CoupledSolver(store_history=True)
+    batch = _same_as_one_by_one(solver, cases)
+    # a stopped run ends on the first sample at or after its window's end
+    for response, end in zip(batch.responses, (0.6, 1.1, 0.4, 1.1), strict=True):
+        assert end - 1e-12 <= response.duration_s < end + response.time_step_s
+        assert response.history.time.values[-1] == response.duration_s
+    assert [len(r.windows) for r in batch.responses] == [2, 4, 1, 4]
+    # the numpy steps stop at the same places with the same metrics (to rounding)
+    ref = CoupledSolver(store_history=True, engine="numpy").solve_batch(cases)
+    for got, want in zip(batch.responses, ref.responses, strict=True):
+        assert got.duration_s == want.duration_s
+        for name in ("acceleration", "gap"):
+            _close(want.rms[name].values, got.rms[name].values, 1e-9)

@@ -324,14 +324,16 @@ class _Batch:
     def step_chunk(self, starts: list[int], stops: list[int]) -> None:
         """Every case over its next chunk (kinks: restart and continue)."""
         tc, brk, count, t_before, z, zd = self.chunk(starts, stops)
-        eps = np.array([1e-9 * p.dt for p in self.plans])
+        dt = np.array([p.dt for p in self.plans])
+        eps = 1e-9 * dt
         lead = (len(self.systems), tc.shape[1] if self.keep else 1)
         out = _sample_arrays(self.systems[0], lead)
         pos, handled = np.zeros(len(self.systems), np.int64), np.full(len(self.systems), -1)
         veh, beams, geo, mid = self.arrays
         while True:
-            batch_steps(self.state, pos, count, tc, brk, t_before, eps, z, zd, veh, beams, geo,
-                        mid, self.coef, self.coupling, self.keep, out, self.metrics)  # fmt: skip
+            batch_steps(self.state, pos, count, tc, brk, t_before, eps, dt, z, zd, veh, beams,
+                        geo, mid, self.coef, self.coupling, self.keep, out,
+                        self.metrics)  # fmt: skip
             stopped = [b for b in range(len(pos)) if pos[b] > 0 and brk[b, pos[b] - 1]
                        and handled[b] != pos[b] - 1]  # fmt: skip
             for b in stopped:

@@ -572,7 +572,7 @@ def _record(t: float, state: Any, z: Any, zd: Any, mv_inv: Any, case: Any, speed
 
 @numba.njit(cache=True)
 def _case_steps(b: int, state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_before: Any,
-                eps: Any, z: Any, zd: Any, veh: Any, beams: Any, geo: Any, mid: Any,
+                eps: Any, dt: Any, z: Any, zd: Any, veh: Any, beams: Any, geo: Any, mid: Any,
                 coef: Any, coupling: bool, keep: bool, out: Any, acc: Any) -> None:  # fmt: skip
     """Case ``b``'s steps from sample ``pos[b]`` to ``count[b]``, or up to a kink."""
     mv = veh[0][b]
@@ -587,11 +587,11 @@ def _case_steps(b: int, state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_b
     per_h = _per_h(1.0, coef, mv, fixed, beam_m)
     for i in range(pos[b], count[b]):
         h = tc[b, i] - (tc[b, i - 1] if i > 0 else t_before[b])
-        # equal steps (to rounding of the sample times) share one step size and one system
-        # matrix, as in the numpy steps; eps = 1e-9 dt
-        if abs(h - h_prev) <= eps[b]:
-            h = h_prev
-        else:
+        # a step of the nominal size dt (to rounding of the sample times) is dt: one system
+        # matrix for all, however the run is cut into chunks; eps = 1e-9 dt
+        if abs(h - dt[b]) <= eps[b]:
+            h = dt[b]
+        if h != h_prev:
             per_h = _per_h(h, coef, mv, fixed, beam_m)
             _free_e(h, coef, beam_m, fixed[7], fixed[8], e_free)
             h_prev = h
@@ -614,17 +614,18 @@ def _case_steps(b: int, state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_b
 
 @numba.njit(cache=True)
 def batch_steps(state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_before: Any, eps: Any,
-                z: Any, zd: Any, veh: Any, beams: Any, geo: Any, mid: Any, coef: Any,
+                dt: Any, z: Any, zd: Any, veh: Any, beams: Any, geo: Any, mid: Any, coef: Any,
                 coupling: bool, keep: bool, out: Any, acc: Any) -> None:  # fmt: skip
     """Steps of every case ``b`` from its sample ``pos[b]`` to ``count[b]`` of the chunk's
-    sample times ``tc`` ``(B, T)`` (the step before the first from ``t_before[b]``), each
+    sample times ``tc`` ``(B, T)`` (the step before the first from ``t_before[b]``; a step
+    within ``eps[b]`` of the case's nominal step ``dt[b]`` is taken as ``dt[b]``), each
     case stopping after a step that ends on a kink (``brk``; ``pos[b]`` is then the next
     sample). ``state`` ``(B, 4, n)`` is updated in place; with ``keep`` the samples go to
     ``out`` = ``(y, deflection, force, displacement, moment)`` ``(B, T, ...)``; metrics to
     ``acc`` (:func:`_accumulate`, per case)."""
     for b in range(state.shape[0]):
         if pos[b] < count[b]:
-            _case_steps(b, state, pos, count, tc, brk, t_before, eps, z, zd, veh, beams, geo,
+            _case_steps(b, state, pos, count, tc, brk, t_before, eps, dt, z, zd, veh, beams, geo,
                         mid, coef, coupling, keep, out, acc)  # fmt: skip
 
 

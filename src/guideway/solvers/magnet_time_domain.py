@@ -73,7 +73,6 @@ from guideway.errors import GuidewayValueError, SolverError, check_finite, check
 from guideway.models.beams import Guideway
 from guideway.models.magnets import EdsSuspension, EmsSuspension
 from guideway.models.profiles import GuidewayProfile
-from guideway.solvers.coupled import _WithPrecamber as WithPrecamber
 from guideway.solvers.coupled import default_time_step
 from guideway.solvers.coupled_nonlinear import ContactOperators, NonlinearSystem, run_nonlinear
 from guideway.solvers.coupled_record import StateRecord
@@ -611,13 +610,28 @@ def _integrate(system: _TrainSystem, t_end: float, dt_out: float, max_step_s: fl
     return sol
 
 
+class _Kinks:
+    """Where the guideway under a magnet has kinks or jumps: the profile's breakpoints (if
+    it has ``breakpoints_m``) and, on a flexible guideway, every pier (precamber)."""
+
+    def __init__(self, profile: GuidewayProfile | None, guideway: Guideway) -> None:
+        self.profile, self.guideway = profile, guideway
+
+    def breakpoints_m(self, lo: float, hi: float) -> FloatArray:
+        g = self.guideway
+        piers = g.start_m + g.beam.span.span_length_m * np.arange(g.beam.n_spans * g.n_beams + 1)
+        finder = getattr(self.profile, "breakpoints_m", None)
+        inner = np.asarray(finder(lo, hi), dtype=float) if callable(finder) else np.zeros(0)
+        return np.concatenate([piers[(piers >= lo) & (piers <= hi)], inner])
+
+
 def _breaks(system: _TrainSystem, t_end: float) -> FloatArray:
     """Kinks of the magnets' inputs in ``(0, t_end)`` [s]: profile breakpoints and jumps,
     and on a flexible guideway beam ends and piers (precamber)."""
     x_rel, v, x0 = system.x_rel, system.speed, system.start_m
     if system.guideway is not None:
-        profile = WithPrecamber(system.guideway, system.profile)
-        breaks = input_breaks(profile, system.guideway, x_rel, np.zeros(x_rel.size), x0, v, t_end)
+        kinks = _Kinks(system.profile, system.guideway)
+        breaks = input_breaks(kinks, system.guideway, x_rel, np.zeros(x_rel.size), x0, v, t_end)
         return np.asarray(breaks, dtype=np.float64)
     finder = getattr(system.profile, "breakpoints_m", None)
     if not callable(finder):

@@ -72,8 +72,8 @@ Scratch = tuple[
     FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray
 ]
 #: scratch: ``Z`` (n, n), features (3n + 2m), outputs (p) complex and (p) real; the modal
-#: panel's scratch and its values (p, 15)
-Work = tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray, Scratch, FloatArray]
+#: evaluation's scratch
+Work = tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray, Scratch]
 
 #: eigenvector matrices worse conditioned than this use the complex solve per frequency
 MAX_EIGENVECTOR_CONDITION = 1e7
@@ -200,12 +200,14 @@ def _modal_panel(
     _inputs_at(w, geometry, e_re, e_im)
     for k in range(s):
         pr, pi = poles[d, k].real, poles[d, k].imag
-        for j in range(nj):
-            u_re, u_im = 0.0, 0.0
-            for i in range(m):
-                rr, ri = forcing[d, k, i].real, forcing[d, k, i].imag
-                u_re += rr * e_re[i, j] - ri * e_im[i, j]
-                u_im += rr * e_im[i, j] + ri * e_re[i, j]
+        x_re[k, :nj], x_im[k, :nj] = 0.0, 0.0
+        for i in range(m):  # the modal forcing sum_i R_ki e_i
+            rr, ri = forcing[d, k, i].real, forcing[d, k, i].imag
+            for j in range(nj):
+                x_re[k, j] += rr * e_re[i, j] - ri * e_im[i, j]
+                x_im[k, j] += rr * e_im[i, j] + ri * e_re[i, j]
+        for j in range(nj):  # divided by j w - p_k
+            u_re, u_im = x_re[k, j], x_im[k, j]
             den_re, den_im = -pr, w[j] - pi
             scale = 1.0 / (den_re * den_re + den_im * den_im)
             x_re[k, j] = (u_re * den_re + u_im * den_im) * scale
@@ -301,42 +303,64 @@ def _breakpoints(poles: ComplexArray) -> FloatArray:  # pragma: no cover - compi
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _kronrod(
-    a: float,
-    b: float,
-    d: int,
-    model: Model,
-    work: Work,
-    kron: FloatArray,
-    err: FloatArray,
-) -> bool:  # pragma: no cover - compiled
-    """K15 integral of the panel ``[a, b]`` of design ``d`` into ``kron`` (p,), its error
-    ``|K15 - G7|`` into ``err``; False if the integrand is not finite there."""
+def _values(
+    a: FloatArray, b: FloatArray, count: int, d: int, model: Model, work: Work, fx: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """The integrand (p, 15 count) of design ``d`` at the K15 nodes of the first ``count``
+    panels ``[a, b]``: all nodes in one modal evaluation, or one complex solve per node."""
     mats, (rhs_index, rhs_coef), (row_index, row_coef), geometry, psd = model[:5]
-    z, feat, acc, fx, scratch, fxp = work
-    half, mid = 0.5 * (b - a), 0.5 * (a + b)
-    kron[:] = 0.0
-    gauss = np.zeros(kron.size)
-    f = mid + half * NODES
+    z, feat, acc, column, scratch = work
+    nj = NODES.size
+    f = np.empty(count * nj)
+    for j in range(count):
+        half, mid = 0.5 * (b[j] - a[j]), 0.5 * (a[j] + b[j])
+        for i in range(nj):
+            f[j * nj + i] = mid + half * NODES[i]
     if model[8][d]:
-        _modal_panel(2.0 * math.pi * f, d, model, scratch, fxp)
-    for j in range(NODES.size):
-        if model[8][d]:
-            s = psd[0] / (f[j] * f[j]) if psd[1] == 2.0 else psd[0] * f[j] ** (-psd[1])
-            for o in range(kron.size):
-                fx[o] = fxp[o, j] * s
-        else:
-            _integrand(f[j], d, mats, rhs_index, rhs_coef, row_index, row_coef, geometry, psd,
-                       z, feat, acc, fx)  # fmt: skip
-        for o in range(kron.size):
-            if not math.isfinite(fx[o]):
-                return False
-            kron[o] += WEIGHTS_K[j] * fx[o]
-            gauss[o] += WEIGHTS_G[j] * fx[o]
-    for o in range(kron.size):
-        kron[o] *= half
-        err[o] = abs(kron[o] - half * gauss[o])
+        _modal_panel(2.0 * math.pi * f, d, model, scratch, fx)
+        for t in range(f.size):
+            s = psd[0] / (f[t] * f[t]) if psd[1] == 2.0 else psd[0] * f[t] ** (-psd[1])
+            for o in range(fx.shape[0]):
+                fx[o, t] *= s
+        return
+    for t in range(f.size):
+        _integrand(f[t], d, mats, rhs_index, rhs_coef, row_index, row_coef, geometry, psd,
+                   z, feat, acc, column)  # fmt: skip
+        fx[:, t] = column
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _kronrod(
+    a: FloatArray, b: FloatArray, count: int, fx: FloatArray, kron: FloatArray, err: FloatArray
+) -> bool:  # pragma: no cover - compiled
+    """K15 integrals (count, p) of the panels from the node values ``fx`` (p, 15 count)
+    into ``kron``, their errors ``|K15 - G7|`` into ``err``; False if a value is not
+    finite."""
+    nj = NODES.size
+    for j in range(count):
+        half = 0.5 * (b[j] - a[j])
+        for o in range(fx.shape[0]):
+            k_sum, g_sum = 0.0, 0.0
+            for i in range(nj):
+                value = fx[o, j * nj + i]
+                if not math.isfinite(value):
+                    return False
+                k_sum += WEIGHTS_K[i] * value
+                g_sum += WEIGHTS_G[i] * value
+            kron[j, o] = half * k_sum
+            err[j, o] = abs(kron[j, o] - half * g_sum)
     return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _work(n: int, m: int, s: int, p: int, columns: int) -> Work:  # pragma: no cover - compiled
+    """Scratch for :func:`_values` with room for ``columns`` nodes."""
+    nf = 3 * n + 2 * m
+    scratch = (np.empty((m, columns)), np.empty((m, columns)), np.empty((s, columns)),
+               np.empty((s, columns)), np.empty((nf, columns)), np.empty((nf, columns)),
+               np.empty((p, columns)), np.empty((p, columns)))  # fmt: skip
+    return (np.empty((n, n), np.complex128), np.empty(nf, np.complex128),
+            np.empty(p, np.complex128), np.empty(p), scratch)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -352,20 +376,16 @@ def _adaptive_design(
     """Adaptive integrals (nb, p) of design ``d`` into ``done`` from the initial
     ``panels``; ``tolerance = (rtol, atol, max_panels)``. Returns a status code."""
     a, b, band, count = panels
-    n, m, p, s, nj = model[0].shape[2], model[3].shape[1], n_out, model[5].shape[1], NODES.size
-    nf = 3 * n + 2 * m
-    scratch = (np.empty((m, nj)), np.empty((m, nj)), np.empty((s, nj)), np.empty((s, nj)),
-               np.empty((nf, nj)), np.empty((nf, nj)),
-               np.empty((p, nj)), np.empty((p, nj)))  # fmt: skip
-    work = (np.empty((n, n), np.complex128), np.empty(nf, np.complex128),
-            np.empty(p, np.complex128), np.empty(p), scratch, np.empty((p, nj)))  # fmt: skip
+    n, m, p, s = model[0].shape[2], model[3].shape[1], n_out, model[5].shape[1]
+    work = _work(n, m, s, p, a.size * NODES.size)
+    fx = np.empty((p, a.size * NODES.size))
     kron, err = np.empty((a.size, p)), np.empty((a.size, p))
     total = count
     done[:] = 0.0
     while count:
-        for j in range(count):
-            if not _kronrod(a[j], b[j], d, model, work, kron[j], err[j]):
-                return NOT_FINITE
+        _values(a, b, count, d, model, work, fx)
+        if not _kronrod(a, b, count, fx, kron, err):
+            return NOT_FINITE
         estimate = done.copy()
         for j in range(count):
             estimate[band[j]] += kron[j]
@@ -391,6 +411,8 @@ def _adaptive_design(
             a, b = np.concatenate((a, np.empty(2 * keep))), np.concatenate((b, np.empty(2 * keep)))
             band = np.concatenate((band, np.empty(2 * keep, np.intp)))
             kron, err = np.empty((a.size, p)), np.empty((a.size, p))
+            work = _work(n, m, s, p, a.size * NODES.size)
+            fx = np.empty((p, a.size * NODES.size))
         for j in range(keep):
             mid = 0.5 * (a[j] + b[j])
             a[keep + j], b[keep + j], band[keep + j] = mid, b[j], band[j]

@@ -60,7 +60,7 @@ from guideway.solvers.results import (
     callable_dataset,
     outputs_to_dataset,
 )
-from guideway.solvers.small_kernels import small_band_integrals
+from guideway.solvers.small_kernels import lumped_velocity_realisation, small_band_integrals
 from guideway.solvers.small_systems import SIZES as SMALL_SIZES
 
 __all__ = ["RandomResponse", "RandomResponseSolver", "band_mean_square", "system_poles"]
@@ -135,9 +135,14 @@ def _exact_mean_square(
         w_v=model.w_v[keep],
         outputs=tuple(model.outputs[o] for o in keep),
     )
-    system = velocity_state_space(reduced, sel)
-    a_mat, b_vec, c_mat, d_vec = system.a, system.b[..., 0], system.c, system.d[..., 0]
-    batch, n = a_mat.shape[:2]
+    n = 2 * model.n_dof
+    compiled = lumped_velocity_realisation(reduced) if n in SMALL_SIZES else None
+    if compiled is None:
+        system = velocity_state_space(reduced, sel)
+        a_mat, b_vec, c_mat, d_vec = system.a, system.b[..., 0], system.c, system.d[..., 0]
+    else:  # the same realisation in one compiled loop
+        a_mat, b_vec, c_mat, d_vec = compiled
+    batch = a_mat.shape[0]
     omega = 2.0 * np.pi * bands
     integral = np.zeros((batch, bands.shape[0], len(keep) + 1))  # the last: zero rows
     if n in SMALL_SIZES:  # one-dimensional cars: closed form in one compiled loop
@@ -150,7 +155,7 @@ def _exact_mean_square(
         good = np.zeros(batch, dtype=bool)
     rest = np.flatnonzero(~good)
     if rest.size:
-        p_e, r_e, cond = system.select_designs(rest).modal_residues()
+        p_e, r_e, cond = velocity_state_space(reduced, sel[rest]).modal_residues()
         good[rest] = np.isfinite(cond) & (cond < _MAX_EIGENVECTOR_CONDITION)
         poles[rest] = p_e
     check_stable(poles)

@@ -27,7 +27,9 @@ import numba
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["small_band_integrals"]
+from guideway.models.equations import LinearModel
+
+__all__ = ["lumped_velocity_realisation", "small_band_integrals"]
 
 FloatArray = npt.NDArray[np.float64]
 ComplexArray = npt.NDArray[np.complex128]
@@ -366,3 +368,72 @@ def small_band_integrals(
         ok,
     )
     return out, poles, ok
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _lumped_realisation(
+    mass: FloatArray,
+    damping: FloatArray,
+    stiffness: FloatArray,
+    input_damping: FloatArray,
+    translation: FloatArray,
+    rows: FloatArray,
+    rate_direct: FloatArray,
+    out: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> None:  # pragma: no cover - compiled
+    """:func:`guideway.models.linear_system.velocity_state_space` for lumped (diagonal)
+    masses, design by design: ``A = [[0, I], [-K/m, -C/m]]``, ``B = [-T; (C_g 1)/m]``,
+    ``C = [Y_q - Y_a K/m, Y_v - Y_a C/m]``, ``D = Y_a (C_g 1)/m + W_v 1``, where ``rows``
+    is ``(Y_q, Y_v, Y_a)`` (3, B, p, n) and ``rate_direct`` is ``W_v 1`` (p,)."""
+    a, b, c, d = out
+    n = mass.shape[1]
+    for i in range(mass.shape[0]):
+        for r in range(n):
+            m = mass[i, r, r]
+            cg = 0.0
+            for j in range(input_damping.shape[2]):
+                cg += input_damping[i, r, j]
+            b[i, r], b[i, n + r] = -translation[r], cg / m
+            a[i, r, n + r] = 1.0
+            for col in range(n):
+                a[i, n + r, col] = -(stiffness[i, r, col] / m)
+                a[i, n + r, n + col] = -(damping[i, r, col] / m)
+        for o in range(rows.shape[2]):
+            direct = 0.0
+            for r in range(n):
+                direct += rows[2, i, o, r] * b[i, n + r]
+            d[i, o] = direct + rate_direct[o]
+            for col in range(n):
+                s_k, s_c = 0.0, 0.0
+                for r in range(n):
+                    s_k += rows[2, i, o, r] * -a[i, n + r, col]
+                    s_c += rows[2, i, o, r] * -a[i, n + r, n + col]
+                c[i, o, col] = rows[0, i, o, col] - s_k
+                c[i, o, n + col] = rows[1, i, o, col] - s_c
+
+
+def lumped_velocity_realisation(
+    model: LinearModel,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
+    """``(A, B, C, D)`` of :func:`~guideway.models.linear_system.velocity_state_space`
+    (single input: ``B`` (B, 2n), ``D`` (B, p)) in one compiled loop, for a model whose
+    masses are lumped (diagonal mass matrices); None otherwise."""
+    mass = model.mass
+    n = mass.shape[1]
+    if np.any(mass[:, ~np.eye(n, dtype=bool)]):
+        return None
+    batch, p = mass.shape[0], model.y_q.shape[1]
+    out = (np.zeros((batch, 2 * n, 2 * n)), np.empty((batch, 2 * n)),
+           np.empty((batch, p, 2 * n)), np.empty((batch, p)))  # fmt: skip
+    rows = np.ascontiguousarray(np.stack([model.y_q, model.y_v, model.y_a]), dtype=float)
+    _lumped_realisation(
+        np.ascontiguousarray(mass, dtype=float),
+        np.ascontiguousarray(model.damping, dtype=float),
+        np.ascontiguousarray(model.stiffness, dtype=float),
+        np.ascontiguousarray(model.input_damping, dtype=float),
+        np.ascontiguousarray(model.translation, dtype=float),
+        rows,
+        np.ascontiguousarray(model.w_v.sum(axis=1), dtype=float),
+        out,
+    )
+    return out

@@ -11,9 +11,12 @@ Each frequency-domain sweep runs case by case in one process (the slow path: one
 ``evaluate_case`` per case, one transaction per case) and batched
 (``guideway.io.sweep_cases.BATCHING``: cases that differ only in ``[suspension]`` are one
 batched solve, committed in one transaction) on a pool of two processes, into fresh stores;
-the two stores' metrics must agree to 1e-12 relative (checked here). Prints cases per second.
-BLAS threads are pinned to one per process. The goal (>= 5,000 cases/s batched on 2
-workers) is printed as met or NOT met for the issue's case.
+the two stores' metrics must agree to 1e-12 relative (checked here). Prints cases per second
+(wall) and, for the batched runs, the CPU time per case of all processes (the sweep's own
+process and its workers, ``os.times``), with the rate two otherwise idle cores would give
+(2 / CPU per case): on a shared machine the wall rate measures the load as much as the
+code. BLAS threads are pinned to one per process. The goal (>= 5,000 cases/s batched on 2
+workers, wall) is printed as met or NOT met for the issue's case.
 
 Run: ``python benchmarks/bench_sweeps.py [--small]``
 """
@@ -77,19 +80,26 @@ coefficient_m = 6.1e-8
 )
 
 
+def cpu_seconds() -> float:
+    """CPU time of this process and of its finished child processes (the pool's workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def timed(
     spec: SweepSpec, base: dict, executor: str, workers: int, batching: Batching | None
-) -> tuple[float, pd.DataFrame]:
+) -> tuple[float, pd.DataFrame, float]:
+    """Wall time, the store's frame and the CPU time (all processes) of one sweep."""
     with tempfile.TemporaryDirectory() as tmp, ResultStore(Path(tmp) / "s.sqlite") as store:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), cpu_seconds()
         summary = run_sweep(
             spec.cases(base), evaluate_case, store, executor=executor, workers=workers,
             batching=batching,
         )  # fmt: skip
-        elapsed = time.perf_counter() - start
+        elapsed, cpu = time.perf_counter() - start, cpu_seconds() - cpu
         assert summary.done == spec.n_cases, summary
         frame = store.frame()
-    return elapsed, frame
+    return elapsed, frame, cpu
 
 
 def same_metrics(a: pd.DataFrame, b: pd.DataFrame) -> float:
@@ -118,31 +128,39 @@ def main() -> None:
     time_base = tomllib.loads(
         BASE + "[guideway]\ny_star_m = 0.01\nf_star_hz = 6.7\nn_beams = 4\nn_modes = 4\n"
     )
-    goal_rate = None
+    goal_rate = goal_cpu_rate = None
     for label, base in (("pitch car, pads", freq_base), ("heave car", heave_base)):
         spec = spec_of(n_freq)
-        slow, ref = timed(spec, base, "serial", 1, None)
-        fast, got = timed(spec, base, "processes", 2, BATCHING)
+        slow, ref, _ = timed(spec, base, "serial", 1, None)
+        timed(spec_of(200), base, "processes", 2, BATCHING)  # workers' compiled code cached
+        fast, got, cpu = timed(spec, base, "processes", 2, BATCHING)
         diff = same_metrics(ref, got)
         n = spec.n_cases
         goal_rate = n / fast if goal_rate is None else goal_rate
+        goal_cpu_rate = 2 * n / cpu if goal_cpu_rate is None else goal_cpu_rate
         print(
             f"frequency-domain, {label:15s} {n:5d} cases: per case 1 worker {n / slow:8.1f} "
             f"cases/s; batched 2 workers {n / fast:8.1f} cases/s ({slow / fast:5.1f}x); "
-            f"metrics differ by {diff:.1e}"
+            f"metrics differ by {diff:.1e}\n"
+            f"    batched: {1e6 * cpu / n:6.1f} us CPU per case (all processes), "
+            f"{2 * n / cpu:8.0f} cases/s on two idle cores"
         )
         if diff > 1e-12:
             raise SystemExit(f"results changed by batching ({label}): {diff:.2e} > 1e-12")
     spec = spec_of(n_time)
-    one, ref = timed(spec, time_base, "serial", 1, BATCHING)
-    two, got = timed(spec, time_base, "processes", 2, BATCHING)
+    one, ref, _ = timed(spec, time_base, "serial", 1, BATCHING)
+    two, got, _ = timed(spec, time_base, "processes", 2, BATCHING)
     rates = f"1 worker {spec.n_cases / one:8.1f} cases/s, 2 workers {spec.n_cases / two:8.1f}"
     print(
         f"coupled time-domain        {spec.n_cases:5d} cases: {rates} cases/s, speed-up "
         f"{one / two:4.2f}x (not batched); metrics differ by {same_metrics(ref, got):.1e}"
     )
     met = "met" if goal_rate is not None and goal_rate >= 5000 else "NOT met"
-    print(f"goal >= 5000 cases/s on 2 workers (issue's case, pitch car with pads): {met}")
+    idle = "met" if goal_cpu_rate is not None and goal_cpu_rate >= 5000 else "NOT met"
+    print(
+        f"goal >= 5000 cases/s on 2 workers (issue's case, pitch car with pads): {met} in wall "
+        f"time on this machine now; {idle} for two idle cores (from the CPU time per case)"
+    )
 
 
 if __name__ == "__main__":

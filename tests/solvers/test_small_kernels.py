@@ -3,6 +3,8 @@ designs they cannot handle, and the CarBatch route equals the Car route."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -178,3 +180,22 @@ def test_car_batch_errors_name_the_field_and_design():
         gw.RandomResponseSolver().solve_batch(
             [template], speed_m_per_s=100.0, roughness=gw.NMI92_ROUGHNESS
         )
+
+
+def test_compiled_velocity_realisation_equals_the_state_space_one():
+    """The compiled realisation of lumped-mass cars equals velocity_state_space (the same
+    formulas) to rounding, for Models I-IV; cars with a coupled mass matrix are declined."""
+    from guideway.solvers.small_kernels import lumped_velocity_realisation
+
+    rng = np.random.default_rng(4)
+    for cars in _survey(400, rng):
+        model = assemble(cars, points_m=(0.0,))
+        system = velocity_state_space(model)
+        got = lumped_velocity_realisation(model)
+        assert got is not None
+        want = (system.a, system.b[..., 0], system.c, system.d[..., 0])
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-13 * np.abs(w).max())
+    coupled = next(m for m in map(assemble, _survey(20, rng)) if m.n_dof == 2)
+    coupled = dataclasses.replace(coupled, mass=coupled.mass + 0.1 * np.flip(coupled.mass, -1))
+    assert lumped_velocity_realisation(coupled) is None

@@ -171,14 +171,21 @@ def _integrand(
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _pad_filter(arg: float) -> float:  # pragma: no cover - compiled
+    """``sin(x)/x`` (1 at 0): the average of ``exp(j w t)`` over a pad's passage."""
+    return math.sin(arg) / arg if arg != 0.0 else 1.0
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _inputs_at(
     w: FloatArray, geometry: FloatArray, e_re: FloatArray, e_im: FloatArray
 ) -> None:  # pragma: no cover - compiled
     """``e_i(j w)`` (m, J) at the angular frequencies ``w`` (J,), real and imaginary parts."""
     for i in range(geometry.shape[1]):
+        # the first input is undelayed (its e is its filter): reuse it for equal pads
+        reuse = i > 0 and geometry[0, 0] == 0.0 and geometry[1, i] == geometry[1, 0]
         for j in range(w.size):
-            arg = w[j] * geometry[1, i]
-            filt = math.sin(arg) / arg if arg != 0.0 else 1.0
+            filt = e_re[0, j] if reuse else _pad_filter(w[j] * geometry[1, i])
             phase = w[j] * geometry[0, i]
             if phase != 0.0:
                 e_re[i, j], e_im[i, j] = filt * math.cos(phase), filt * math.sin(phase)

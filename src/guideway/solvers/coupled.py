@@ -264,7 +264,7 @@ class CoupledSolver:
         Extra body points for acceleration.
     engine
         ``"compiled"`` (default): the steps compiled with numba
-        (:mod:`guideway.solvers.coupled_kernel`), a step costs about its arithmetic;
+        (:mod:`guideway.solvers.coupled_batch_kernel`), a step costs about its arithmetic;
         ``"numpy"``: the same steps vectorised over batches of steps with numpy (the
         reference the compiled steps are tested against; results agree to rounding).
     """

@@ -1,13 +1,12 @@
 """Compiled coupled runs of a batch of cases: pad operators, steps, outputs and metrics (numba).
 
 One call advances every case of a batch over its sample times (a chunk), computing at each
-step what :mod:`guideway.solvers.coupled_kernel` gets from numpy: the beams under each pad
-and the pad averages and slopes of their modes
-(:meth:`~guideway.solvers.coupled_system.CoupledSystem.pad_operators`: the closed-form modes
-``sqrt(2) sin(m pi X / L)`` by one complex rotation per pad end, the finite-element modes by
-the same composite Gauss rule as :meth:`~guideway.models.beams.BeamModes.pad_average`), then
-the generalised-alpha step of :func:`~guideway.solvers.coupled_kernel.chunk_steps` (same
-helpers), the sample's outputs (those of
+step the beams under each pad and the pad averages and slopes of their modes (the
+closed-form modes ``sqrt(2) sin(m pi X / L)`` by one complex rotation per pad end, the
+finite-element modes by the same composite Gauss rule as
+:meth:`~guideway.models.beams.BeamModes.pad_average`), then the generalised-alpha step of
+:func:`~guideway.solvers.coupled_stepper.coupled_steps` (helpers in
+:mod:`guideway.solvers.coupled_kernel`), the sample's outputs (those of
 :meth:`~guideway.solvers.coupled_system.CoupledSystem.outputs`) and the running metrics of
 :class:`~guideway.solvers.coupled_record.RunAccumulator` (trapezoidal ``int y^2`` and peak
 ``|y|`` per window, largest midspan deflection and moment). A run keeping metrics only
@@ -124,7 +123,8 @@ def _closed_pad(x: float, pad: float, length: float, span: float, phi: Any, dphi
 def _pad_ops(t: float, b: int, geo: Any, beam: Any, phi: Any, dphi: Any) -> None:
     """Beams under each pad and their modes' pad averages and slopes at ``t`` of case ``b``
     into ``beam`` ``(suspensions, J)`` (``-1``: none) and ``phi, dphi`` ``(suspensions, J,
-    modes)``, as :meth:`~guideway.solvers.coupled_system.CoupledSystem.pad_operators`."""
+    modes)``: the pad averages of :meth:`~guideway.solvers.coupled_system.CoupledSystem.operators`
+    in compact form."""
     speed, origin0, x_in, pads, start, length = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     span, nodes, dofs, gauss, n_beams, closed = geo[6], geo[7], geo[8], geo[9], geo[10], geo[11]
     m_in, slots = beam.shape
@@ -199,7 +199,7 @@ def _outputs(
     u: Any,
 ) -> None:
     """One sample's vehicle outputs, midspan deflections, forces, displacements and moments
-    into ``out`` (as :func:`~guideway.solvers.coupled_kernel.chunk_outputs`); ``case`` =
+    into ``out`` (as :meth:`~guideway.solvers.coupled_system.CoupledSystem.outputs`); ``case`` =
     the case's ``(K_g, C_g, K_gg, C_gg, W, output rows (values, columns of [u, u', q, q',
     q'']), displacement rows, midspan shapes, curvatures, EI, their nonzero columns)``;
     ``u`` work of size ``2 suspensions + 3 dofs``."""  # fmt: skip
@@ -270,7 +270,8 @@ def _accumulate(t: float, y: Any, defl: Any, moment: Any, acc: Any) -> None:
 
 @numba.njit(cache=True)
 def _case_fixed(b: int, veh: Any, beams: Any, speed: float) -> Any:
-    """``fixed`` of :func:`~guideway.solvers.coupled_kernel.chunk_steps` for case ``b``."""
+    """The fixed arrays of the steps (damping, stiffness, input rows, weights, beam damping
+    and stiffness, speed) of case ``b``."""
     cv, kv, kg, cg, kgg, cgg, weights = veh[2], veh[3], veh[4], veh[5], veh[6], veh[7], veh[8]
     return (cv[b], kv[b], kg[b], cg[b], kgg[b], cgg[b], weights[b], beams[1][b], beams[2][b],
             speed)  # fmt: skip
@@ -313,8 +314,9 @@ def _support(nb: int, pa: Any, dpa: Any, nz: Any) -> None:
 def _rhs(s: int, nv: int, nm: int, active: Any, pa: Any, dpa: Any, nz: Any, z: Any, zd: Any,
          fixed: Any, pv: Any, pd: Any, w: Any, af: float, sel: Any, rhs: Any,
          work: Any) -> None:  # fmt: skip
-    """:func:`~guideway.solvers.coupled_kernel._rhs` (the same sums in the same order) over
-    the nonzeros of ``P`` only (:func:`_support`)."""
+    """The right-hand side of the reduced system (the sums of
+    :func:`~guideway.solvers.coupled_stepper.coupled_steps` in the same order) over the
+    nonzeros of ``P`` only (:func:`_support`)."""
     cv, kv, kg, cg, kgg, cgg, weights, beam_c, beam_k, speed = fixed
     m_in, nb = z.size, s - nv
     for i in range(nv):
@@ -527,7 +529,7 @@ def _free_modes(coef: Any, coupling: bool, beam: Any, phi: Any, is_active: Any, 
 def _step(h: float, per_h: Any, e_free: Any, state: Any, z: Any, zd: Any, mv: Any,
           beam_m: Any, fixed: Any, coef: Any, coupling: bool, work: Any) -> None:  # fmt: skip
     """One generalised-alpha step ``h`` of a case under the operators in ``work[0]`` (the
-    body of :func:`~guideway.solvers.coupled_kernel.chunk_steps`)."""
+    step of :func:`~guideway.solvers.coupled_stepper.coupled_steps`, compiled)."""
     (beam, phi, dphi), solve, (pd, pv, w, _), gather, _ = work
     e, rhs, sel, scratch, small, work3, g12, h12, _ = solve
     active, pa, dpa, is_active, nz = gather

@@ -17,12 +17,11 @@ import numpy as np
 import numpy.typing as npt
 
 from guideway.models.beams import Guideway
-from guideway.solvers.coupled_kernel import chunk_steps
-from guideway.solvers.coupled_system import CoupledSystem, Operators, PadOperators
+from guideway.solvers.coupled_system import CoupledSystem, Operators
 
 __all__ = [
     "AlphaMethod", "ChunkSamples", "StepState", "chunk_times", "coupled_steps", "free_modes",
-    "initial_state", "input_breaks", "step_chunk", "step_chunk_compiled",
+    "initial_state", "input_breaks", "step_chunk",
 ]  # fmt: skip
 
 FloatArray = npt.NDArray[np.floating[Any]]
@@ -66,7 +65,7 @@ class ChunkSamples(NamedTuple):
     d: FloatArray
     v: FloatArray
     qdd: FloatArray
-    ops: Operators | PadOperators
+    ops: Operators
 
 
 def initial_state(system: CoupledSystem) -> tuple[StepState, ChunkSamples]:
@@ -145,54 +144,6 @@ def step_chunk(
             state = StepState(state.d, state.v, a, g)
             qdds[stop - 1] = -mv_inv @ g[:nv]
     return state, ChunkSamples(tc, rs, rds, qdds, ops)
-
-
-def _kernel_arrays(system: CoupledSystem) -> tuple[Any, ...]:
-    """The fixed arguments ``mv, mv_inv, fixed, beam_m`` of
-    :func:`~guideway.solvers.coupled_kernel.chunk_steps`."""
-    model = system.model
-    c = np.ascontiguousarray
-    fixed = (
-        c(model.damping[0]), c(model.stiffness[0]), c(model.input_stiffness[0]),
-        c(model.input_damping[0]), c(model.input_self_stiffness[0]),
-        c(model.input_self_damping[0]), c(system.weights_n), c(system.beam_damping),
-        c(system.beam_stiffness), float(system.speed_m_per_s),
-    )  # fmt: skip
-    mv = c(model.mass[0])
-    return mv, c(np.linalg.inv(mv)), fixed, c(system.beam_mass)
-
-
-def step_chunk_compiled(
-    system: CoupledSystem, state: StepState, tc: FloatArray, is_break: npt.NDArray[np.bool_],
-    t_before: float, dt: float, method: AlphaMethod,
-) -> tuple[StepState, ChunkSamples]:  # fmt: skip
-    """:func:`step_chunk` with the compiled steps of :mod:`guideway.solvers.coupled_kernel`
-    (the same generalised-alpha steps; the samples' operators in compact form)."""
-    eps_t = 1e-9 * dt
-    ops = system.pad_operators(tc - eps_t * is_break)  # left limits at the kinks
-    steps = np.diff(np.concatenate([[t_before], tc]))
-    n_c, nv, n = tc.size, system.n_vehicle, system.n
-    rs, rds, qdds = np.empty((n_c, n)), np.empty((n_c, n)), np.empty((n_c, nv))
-    packed = np.stack(state)
-    mv, mv_inv, consts, beam_m = _kernel_arrays(system)
-    coef = np.array(method, dtype=np.float64)
-    start = 0
-    for stop in sorted({*(np.flatnonzero(is_break) + 1).tolist(), n_c}):
-        sl = slice(start, stop)
-        chunk_steps(
-            packed, steps[sl], ops.beam[sl], ops.phi[sl], ops.dphi[sl], ops.z[sl], ops.zd[sl],
-            mv, mv_inv, consts, beam_m, system.coupling, coef, rs[sl], rds[sl], qdds[sl],
-        )  # fmt: skip
-        if is_break[stop - 1]:  # restart from the right limits: consistent a, g
-            t_right = np.array([tc[stop - 1] + eps_t])
-            for full, one in zip(ops, system.pad_operators(t_right), strict=True):
-                full[stop - 1] = one[0]
-            packed[2], packed[3] = system.consistent(
-                packed[0], packed[1], system.operators(t_right)
-            )
-            qdds[stop - 1] = -mv_inv @ packed[3, :nv]
-        start = stop
-    return StepState(*(x.copy() for x in packed)), ChunkSamples(tc, rs, rds, qdds, ops)
 
 
 def _step_segment(

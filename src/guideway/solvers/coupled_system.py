@@ -21,11 +21,10 @@ import numpy.typing as npt
 
 from guideway.models.beams import BeamModes, Guideway
 from guideway.models.equations import LinearModel
-from guideway.solvers.coupled_kernel import chunk_outputs
 from guideway.solvers.results import displacement_rows
 from guideway.solvers.time_domain import pad_gradients, pad_inputs
 
-__all__ = ["CoupledSystem", "Operators", "PadOperators", "Samples", "static_reactions"]
+__all__ = ["CoupledSystem", "Operators", "Samples", "static_reactions"]
 
 FloatArray = npt.NDArray[np.floating[Any]]
 IntArray = npt.NDArray[np.intp]
@@ -52,23 +51,6 @@ class Operators(NamedTuple):
         """The operators of some instants (a slice) or one (an index, kept as size 1)."""
         sl = slice(index, index + 1) if isinstance(index, int) else index
         return Operators(self.p[sl], self.dp[sl], self.z[sl], self.zd[sl])
-
-
-class PadOperators(NamedTuple):
-    """The operators of :class:`Operators` in compact form: for each of ``T`` instants and
-    each suspension the beams under its pad ``beam`` ``(T, suspensions, J)`` (``-1``: none)
-    and the pad averages ``phi`` and slopes ``dphi`` of those beams' modes ``(T,
-    suspensions, J, modes per beam)``; ``z, zd`` as in :class:`Operators`."""
-
-    beam: IntArray
-    phi: FloatArray
-    dphi: FloatArray
-    z: FloatArray
-    zd: FloatArray
-
-    def at(self, index: int | slice) -> PadOperators:
-        sl = slice(index, index + 1) if isinstance(index, int) else index
-        return PadOperators(self.beam[sl], self.phi[sl], self.dphi[sl], self.z[sl], self.zd[sl])
 
 
 class Samples(NamedTuple):
@@ -180,30 +162,6 @@ class CoupledSystem:
         zd = self.speed_m_per_s * pad_gradients(self.irregularity, self.model, train_x)
         return z, zd
 
-    def pad_operators(self, t: FloatArray) -> PadOperators:
-        """:class:`PadOperators` at the times ``t`` ``(T,)`` [s]: the same pad averages as
-        :meth:`operators`, evaluated on the beams under each pad only."""
-        model, modes, guideway = self.model, self.modes, self.guideway
-        pads, length = model.pad_lengths_m, guideway.beam.length_m
-        x = self.origin0_m + self.speed_m_per_s * t[:, None] + model.input_positions_m[None, :]
-        slots = max(2, int(np.ceil(float(pads.max()) / length)) + 1)
-        first = np.floor((x - 0.5 * pads - guideway.start_m) / length).astype(np.intp)
-        beam = first[..., None] + np.arange(slots)  # (T, m, J)
-        x_rel = x[..., None] - (guideway.start_m + length * beam)
-        half = 0.5 * pads[None, :, None]
-        n_beams = guideway.beam_starts_m().size
-        # the pad overlaps the beam (a point pad: lies on it)
-        on = (beam >= 0) & (beam < n_beams) & (x_rel + half >= 0.0) & (x_rel - half <= length)
-        phi = np.zeros((*beam.shape, modes.n_modes))
-        dphi = np.zeros_like(phi)
-        for pad in np.unique(pads):
-            where = on & (pads == pad)[None, :, None]
-            average, slope = modes.pad_average_and_slope(x_rel[where], pad)
-            phi[where], dphi[where] = average.T, slope.T
-        valid = on & (np.any(phi != 0.0, axis=-1) | np.any(dphi != 0.0, axis=-1))
-        phi[~valid], dphi[~valid] = 0.0, 0.0
-        return PadOperators(np.where(valid, beam, -1), phi, dphi, *self.irregularity_inputs(t))
-
     def reduced(
         self, rows: IntArray, ops: Operators
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -281,7 +239,7 @@ class CoupledSystem:
         return d, v
 
     def guideway_inputs(
-        self, rs: FloatArray, rds: FloatArray, ops: Operators | PadOperators
+        self, rs: FloatArray, rds: FloatArray, ops: Operators
     ) -> tuple[FloatArray, FloatArray]:
         """What each suspension sees, ``u = z - P eta`` and ``u' = v z' - P eta' - v P' eta``
         ``(T, m)``, at the displacements ``rs`` and velocities ``rds`` ``(T, n)``."""
@@ -289,28 +247,14 @@ class CoupledSystem:
         if not self.coupling:
             return z, zd
         eta, etad = rs[:, nv:], rds[:, nv:]
-        if isinstance(ops, Operators):
-            u = z - np.einsum("tbm,tb->tm", ops.p, eta)
-            ud = zd - np.einsum("tbm,tb->tm", ops.p, etad)
-            ud -= self.speed_m_per_s * np.einsum("tbm,tb->tm", ops.dp, eta)
-            return u, ud
-        nm = ops.phi.shape[-1]
-        idx = (np.maximum(ops.beam, 0) * nm)[..., None] + np.arange(nm)
-        flat = idx.reshape(idx.shape[0], -1)
-        eta_g = np.take_along_axis(eta, flat, axis=1).reshape(idx.shape)
-        etad_g = np.take_along_axis(etad, flat, axis=1).reshape(idx.shape)
-        u = z - np.einsum("tkjn,tkjn->tk", ops.phi, eta_g)
-        ud = zd - np.einsum("tkjn,tkjn->tk", ops.phi, etad_g)
-        ud -= self.speed_m_per_s * np.einsum("tkjn,tkjn->tk", ops.dphi, eta_g)
+        u = z - np.einsum("tbm,tb->tm", ops.p, eta)
+        ud = zd - np.einsum("tbm,tb->tm", ops.p, etad)
+        ud -= self.speed_m_per_s * np.einsum("tbm,tb->tm", ops.dp, eta)
         return u, ud
 
-    def outputs(
-        self, rs: FloatArray, rds: FloatArray, qdds: FloatArray, ops: Operators | PadOperators
-    ) -> Samples:
+    def outputs(self, rs: FloatArray, rds: FloatArray, qdds: FloatArray, ops: Operators) -> Samples:
         """:class:`Samples` of the displacements ``rs``, velocities ``rds`` ``(T, n)`` and
         vehicle accelerations ``qdds`` ``(T, vehicle dofs)`` under ``ops``."""
-        if isinstance(ops, PadOperators):
-            return self._compiled_outputs(rs, rds, qdds, ops)
         model, nv = self.model, self.n_vehicle
         q, qd, eta = rs[:, :nv], rds[:, :nv], rs[:, nv:]
         u, ud = self.guideway_inputs(rs, rds, ops)
@@ -324,26 +268,3 @@ class CoupledSystem:
         moment = -self.guideway.beam.span.bending_stiffness_n_m2 * (eta @ self.mid_curvature.T)
         disp = q @ self.displacement_rows.T
         return Samples(y, eta @ self.mid_shape.T, force, disp, moment)
-
-    def _compiled_outputs(
-        self, rs: FloatArray, rds: FloatArray, qdds: FloatArray, ops: PadOperators
-    ) -> Samples:
-        """:meth:`outputs` by :func:`~guideway.solvers.coupled_kernel.chunk_outputs`."""
-        model, steps = self.model, rs.shape[0]
-        n_mid = self.midspans_m.size
-        out = Samples(
-            np.empty((steps, len(model.outputs))), np.empty((steps, n_mid)),
-            np.empty((steps, model.input_positions_m.size)),
-            np.empty((steps, self.displacement_rows.shape[0])), np.empty((steps, n_mid)),
-        )  # fmt: skip
-        c = np.ascontiguousarray
-        chunk_outputs(
-            rs, rds, qdds, ops.beam, ops.phi, ops.dphi, ops.z, ops.zd,
-            c(np.stack([model.y_q[0], model.y_v[0], model.y_a[0]])),
-            c(np.stack([model.w_u, model.w_v])), c(model.input_stiffness[0]),
-            c(model.input_damping[0]), c(model.input_self_stiffness[0]),
-            c(model.input_self_damping[0]), self.weights_n, self.mid_shape, self.mid_curvature,
-            c(self.displacement_rows), self.speed_m_per_s, self.coupling,
-            self.guideway.beam.span.bending_stiffness_n_m2, *out,
-        )  # fmt: skip
-        return out

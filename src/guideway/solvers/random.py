@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Literal, cast
 
 import numpy as np
@@ -89,6 +89,25 @@ def exact_applies(model: LinearModel, roughness: IrregularitySpectrum) -> bool:
     )
 
 
+def _first_of_equal(
+    n: int, same: Callable[[int, int], bool], zero: Callable[[int], bool] | None = None
+) -> tuple[list[int], list[int]]:
+    """Rows ``0..n-1`` to compute: the first of each set of rows that are ``same``, rows
+    that are ``zero`` skipped; and per row the index in that list of the kept row it copies
+    (-1: zero)."""
+    keep: list[int] = []
+    source: list[int] = []
+    for o in range(n):
+        if zero is not None and zero(o):
+            source.append(-1)
+            continue
+        match = next((j for j, r in enumerate(keep) if same(o, r)), None)
+        source.append(len(keep) if match is None else match)
+        if match is None:
+            keep.append(o)
+    return keep, source
+
+
 def _distinct_rows(model: LinearModel) -> tuple[list[int], list[int]]:
     """Output rows of the velocity model to compute: the first of each set of rows with
     equal ``Y_q, Y_v, Y_a`` (every design) and ``W_v 1``, identically zero rows skipped; and
@@ -104,17 +123,10 @@ def _distinct_rows(model: LinearModel) -> tuple[list[int], list[int]]:
             np.array_equal(x, y) for x, y in zip(rows(o), rows(r), strict=True)
         )
 
-    keep: list[int] = []
-    source: list[int] = []
-    for o in range(first.shape[0]):
-        if not np.any(first[o]) and not any(np.any(x) for x in rows(o)):
-            source.append(-1)
-            continue
-        match = next((j for j, r in enumerate(keep) if same(o, r)), None)
-        source.append(len(keep) if match is None else match)
-        if match is None:
-            keep.append(o)
-    return keep, source
+    def zero(o: int) -> bool:
+        return not np.any(first[o]) and not any(np.any(x) for x in rows(o))
+
+    return _first_of_equal(first.shape[0], same, zero)
 
 
 def _exact_mean_square(
@@ -207,14 +219,7 @@ def _distinct_output_rows(model: LinearModel) -> tuple[list[int], list[int]]:
         ],
         axis=1,
     )
-    keep: list[int] = []
-    source: list[int] = []
-    for o in range(full.shape[0]):
-        match = next((j for j, r in enumerate(keep) if np.array_equal(full[o], full[r])), None)
-        source.append(len(keep) if match is None else match)
-        if match is None:
-            keep.append(o)
-    return keep, source
+    return _first_of_equal(full.shape[0], lambda o, r: np.array_equal(full[o], full[r]))
 
 
 def _compiled_adaptive_mean_square(

@@ -12,8 +12,9 @@ goal (>= 5x) is met on these rigid-guideway tables.
 
 Section 5 (flexible guideway; skipped with ``--rigid-only``): Figs. 5.1/5.2 (pressure
 loads), Section 5.3 (48 train runs) and Table 5.3 (the span design) by guideway
-(``studies.flexible``, one process) and by ``reference_coupled.py`` (batched RK4 in numpy,
-the same settling criterion and span-design search, one process), every value compared
+(``studies.flexible``, one process) and by ``reference_coupled.py`` (batched RK4 in numpy
+at guideway's study step, the same settling criterion and span-design search, one
+process; the time of its RK4 stability checks left out), every value compared
 (figures 1e-4, train runs 1e-3, Table 5.3 ``y*`` 3e-3: the search's own tolerance is 2e-3),
 time ratios per part, for Section 5 and for the whole study, and whether the issue's goal
 (>= 5x for the whole study) is met. ``--quick``: a subset of Section 5 (figures on 2 x 6
@@ -55,7 +56,7 @@ from guideway.studies.reference import (
     response_table,
     tolerance_table,
 )
-from reference_coupled import TrainCase, run_trains
+from reference_coupled import STEPS, TrainCase, run_trains
 from reference_coupled import pressure_figure as reference_pressure_figure
 from reference_coupled import span_design as reference_span_design
 from reference_study import reference_table, reference_tolerance_table
@@ -115,12 +116,19 @@ def main() -> None:
     failed = []
     for part, (ours_f, ref_f, compare) in _flex_parts(args.quick).items():
         ours, c1, w1 = timed(ours_f)
+        check0 = STEPS["check_cpu_s"]
         ref, c2, w2 = timed(ref_f)
+        c2, w2 = c2 - (STEPS["check_cpu_s"] - check0), w2 - (STEPS["check_cpu_s"] - check0)
         diff = compare(ours, ref)
         flex += (c1, w1, c2, w2)
         print(f"{part:6s} {'':5s} {c1:11.2f} {c2:12.2f} {c2 / c1:6.1f}x {diff:13.1e}")
         if not diff <= FLEX_TOLERANCE[part]:
             failed.append(f"{part}: {diff:.2e} > {FLEX_TOLERANCE[part]:g}")
+    print(
+        f"reference train runs: {STEPS['cases']} (a batch at the finest of its cases' study "
+        f"steps), {STEPS['stability_limited']} needed the largest RK4-stable step instead; "
+        f"its stability checks ({STEPS['check_cpu_s']:.2f} s CPU) left out of its time"
+    )
     print(f"Section 5{' (quick subset)' if args.quick else ''} CPU time: guideway "
           f"{flex[0]:.2f} s, reference {flex[2]:.2f} s: {flex[2] / flex[0]:.1f}x (wall "
           f"{flex[1]:.2f} s vs {flex[3]:.2f} s: {flex[3] / flex[1]:.1f}x)")  # fmt: skip

@@ -23,15 +23,25 @@ here:
 * the pressure-load figures: RK4 on the modal equations of a uniform load crossing the
   beam, all ``(L_p/L_s, V_c)`` cases of a figure in one batch (each with its own step).
 
-Where a run stops is taken from guideway's result (``settled_spans``: the same periods are
-compared), and the step is guideway's default step rounded to a whole number per span (the
-same accuracy contract; RK4 is fourth order, guideway's generalised-alpha second).
+Each run settles by the study's own criterion (the same periods as guideway's where both
+settle at the same span). The step of a batch is the finest of its cases' study steps
+(``guideway.studies.flexible.train_time_step``: what guideway's study takes, a whole
+number per span; RK4 is fourth order, guideway's generalised-alpha second), unless
+classical RK4 is unstable there: then the largest stable step, a whole number per span --
+the fewest steps per span at which ``|R(lambda dt)| <= 1``, ``R(z) = 1 + z + z^2/2 + z^3/6
++ z^4/24``, for every eigenvalue ``lambda`` of the coupled system's matrix (beam modes
+under the train and the vehicle, sampled at eight instants over a span crossing with the
+train on the chain; the stability boundary is ``|lambda dt| ~ 2.8`` for the lightly damped
+beam modes). :data:`STEPS` counts the cases run and those that needed the stable step
+(the fastest eigenvalues are the highest beam modes, ``|lambda dt| <= 1.6`` at the study
+step: none of the study's cases needs it) and the check's CPU time.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -39,7 +49,6 @@ import numpy as np
 
 from guideway.models.beams import ContinuousBeam, Guideway
 from guideway.models.equations import assemble
-from guideway.models.linear_system import vehicle_poles
 from guideway.models.parameter_sets import (
     NMI92_FLEX_SPAN_M,
     NMI92_FLEX_VEHICLE_MASS_KG,
@@ -47,16 +56,21 @@ from guideway.models.parameter_sets import (
     nmi92_flex_design,
 )
 from guideway.models.vehicle import Train
-from guideway.solvers.coupled import default_time_step
 from guideway.studies.flexible import (
     MAX_SETTLING_SPANS,
     SETTLING_CHECKS,
     SETTLING_TOLERANCE,
     G,
     span_for,
+    train_time_step,
 )
 
 CHUNK = 256  # steps whose pad operators are evaluated together
+#: train runs made, those whose step was made finer than the study step for RK4's
+#: stability (the batch's step is then the largest stable one), and the CPU time [s] of the
+#: stability checks (not part of the reference's computation: bench_reference.py leaves it
+#: out of the reference's time)
+STEPS = {"cases": 0, "stability_limited": 0, "check_cpu_s": 0.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,20 +170,37 @@ class _Batch:
         self.dt = self._step(cases)
 
     def _step(self, cases: Sequence[TrainCase]) -> float:
-        """The finest of the cases' default steps, rounded to a whole number per span."""
-        poles = vehicle_poles(self.model, finite_run=True)
+        """The finest of the cases' study steps (a whole number per span), or the largest
+        step (a whole number per span) at which RK4 is stable for every case if finer."""
         span_s = NMI92_FLEX_SPAN_M / self.speed
+        cpu = time.process_time()
+        lam = self._eigenvalues(span_s, cases[0].train_cars)  # (B, eigenvalues)
         n = 1
-        for md in self.modes:
-            dt = default_time_step(
-                f_vehicle_hz=float(np.abs(poles).max()) / (2 * np.pi),
-                f_beam2_hz=float(md.omega[1]) / (2 * np.pi),
-                f_beam_max_hz=float(md.omega[-1]) / (2 * np.pi),
-                damped_to_guideway=bool(np.any(self.cgg != 0.0)),
-                span_crossing_s=span_s,
-            )
-            n = max(n, math.ceil(span_s / dt - 1e-9))
+        for b, guideway in enumerate(self.guideways):
+            study = round(span_s / train_time_step(self.train, guideway, speed_m_per_s=self.speed))
+            stable = study
+            while np.max(np.abs(_rk4_factor(lam[b] * span_s / stable))) > 1.0 + 1e-9:
+                stable += 1
+            STEPS["cases"] += 1
+            STEPS["stability_limited"] += int(stable > study)
+            n = max(n, stable)
+        STEPS["check_cpu_s"] += time.process_time() - cpu
         return span_s / n
+
+    def _eigenvalues(self, span_s: float, cars: int) -> np.ndarray:
+        """Eigenvalues ``(B, k)`` of the coupled system's matrix ``ds/dt = A(t) s + f`` per
+        case at eight instants over a span crossing, the train's front a period onto the
+        chain (``A``'s columns: the right-hand side of unit states less that of zero)."""
+        out, n_b = [], len(self.spans)
+        for t in (cars + self.n_spans + np.arange(8) / 8.0) * span_s:
+            rows = self.active(t, t)
+            p, dp = self.operators(np.array([t]), rows)
+            n = 2 * (self.nv + rows.stop - rows.start)
+            units = np.tile(np.vstack([np.zeros(n), np.eye(n)]), (n_b, 1))  # zero, then e_i
+            beams = tuple(np.repeat(a[:, rows], n + 1, axis=0) for a in (self.mb, self.cb, self.kb))
+            d = self.rhs(units, p[0], dp[0], rows, beams)[0].reshape(n_b, n + 1, n)
+            out.append(np.linalg.eigvals(np.swapaxes(d[:, 1:] - d[:, :1], 1, 2)))
+        return np.concatenate(out, axis=1)
 
     def active(self, t0: float, t1: float) -> slice:
         """Modes of the beams under some pad between ``t0`` and ``t1`` (the beams the train
@@ -197,11 +228,13 @@ class _Batch:
             p[:, :, cols], dp[:, :, cols] = pp, dd
         return p, dp
 
-    def rhs(self, s: np.ndarray, p: np.ndarray, dp: np.ndarray,
-            rows: slice) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def rhs(self, s: np.ndarray, p: np.ndarray, dp: np.ndarray, rows: slice,
+            beams: tuple[np.ndarray, ...] | None = None,
+            ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Time derivative of the states ``s = [q, q', eta, eta']`` ``(B, n)`` (``eta`` the
         modes ``rows``) and the vehicle accelerations ``q''`` under the operators of one
-        instant."""
+        instant (``beams``: the modal masses, dampings, stiffnesses of the modes ``rows``
+        per row of ``s``, if not the batch's cases)."""
         nv, na = self.nv, rows.stop - rows.start
         q, qd = s[:, :nv], s[:, nv : 2 * nv]
         eta, etad = s[:, 2 * nv : 2 * nv + na], s[:, 2 * nv + na :]
@@ -209,7 +242,7 @@ class _Batch:
         ud = -(etad @ p) - self.speed * (eta @ dp)
         qdd = (u @ self.kg.T + ud @ self.cg.T - q @ self.k.T - qd @ self.c.T) @ self.minv.T
         force = self.weights + self.kgg * u + self.cgg * ud - q @ self.kg - qd @ self.cg
-        mb, cb, kb = self.mb[:, rows], self.cb[:, rows], self.kb[:, rows]
+        mb, cb, kb = beams or (self.mb[:, rows], self.cb[:, rows], self.kb[:, rows])
         etadd = (force @ np.swapaxes(p, -1, -2) - cb * etad - kb * eta) / mb
         return np.concatenate([qd, qdd, etad, etadd], axis=1), qdd
 
@@ -223,6 +256,11 @@ class _Batch:
         ud = -(etad @ p) - self.speed * (eta @ dp)
         return (q @ model.y_q[0].T + qd @ model.y_v[0].T + qdd @ model.y_a[0].T
                 + u @ model.w_u.T + ud @ model.w_v.T)  # fmt: skip
+
+
+def _rk4_factor(z: np.ndarray) -> np.ndarray:
+    """Classical RK4's amplification factor ``R(z)`` of ``y' = lambda y``, ``z = lambda dt``."""
+    return 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
 
 
 def _run_batch(cases: Sequence[TrainCase]) -> list[dict[str, float]]:

@@ -26,6 +26,8 @@ import pandas as pd
 
 from guideway.errors import GuidewayValueError, SolverError, check_positive
 from guideway.models.beams import ContinuousBeam, Guideway, Span
+from guideway.models.equations import assemble
+from guideway.models.linear_system import vehicle_poles
 from guideway.models.parameter_sets import (
     NMI92_FLEX_BEAM_MASS_KG_M,
     NMI92_FLEX_SPAN_M,
@@ -46,6 +48,10 @@ __all__ = [
     "SETTLING_TOLERANCE",
     "SPAN_DESIGN_GRID_M",
     "SPAN_DESIGN_TOLERANCE",
+    "TRAIN_STEPS_PER_PERIOD_BEAM2",
+    "TRAIN_STEPS_PER_PERIOD_VEHICLE",
+    "TRAIN_STEPS_PER_SPAN",
+    "TRAIN_TIME_STEPS",
     "TrainRun",
     "pressure_figure",
     "run_train",
@@ -56,6 +62,7 @@ __all__ = [
     "table_5_3",
     "train_run_length_m",
     "train_speed_sweep",
+    "train_time_step",
 ]
 
 G = 9.81
@@ -189,6 +196,60 @@ SETTLING_CHECKS = 3
 #: the most spans the train's front runs onto the chain looking for the steady state
 MAX_SETTLING_SPANS = 80
 
+#: the study step of the train runs (:func:`train_time_step`): steps per period of the
+#: vehicle's fastest pole, per period of the second beam mode, and per span crossing
+TRAIN_STEPS_PER_PERIOD_VEHICLE = 40.0
+TRAIN_STEPS_PER_PERIOD_BEAM2 = 100.0
+TRAIN_STEPS_PER_SPAN = 200.0
+#: the named ``time_step`` choices of :func:`run_train` (else a step [s])
+TRAIN_TIME_STEPS = ("auto", "study", "contract")
+
+
+def train_time_step(train: Train, guideway: Guideway, *, speed_m_per_s: float) -> float:
+    """The study step [s] of a train run: the span crossing ``L_s / v`` divided into the
+    fewest whole steps (every period's window starts and ends on a sample) with each step
+    at most 1/40 of the period of the vehicle's fastest pole, 1/100 of the second beam
+    mode's period and 1/200 of the crossing.
+
+    The coupled solver's default step (its accuracy contract for response histories,
+    :func:`guideway.solvers.coupled.default_time_step`) adds 1/60 of the highest retained
+    beam mode's period when a damper acts between a suspension and the guideway (Model IV):
+    5-15x more steps. What the study reports -- period RMS values and the steady largest
+    midspan deflection -- converges at the coarser step: within 2e-4 (relative) of the
+    contract step on every Section 5.3 case and at both ends of the Table 5.3 range
+    (``benchmarks/convergence_train_step.py``, docs/validation.md); the rule is the
+    solver's without that clause, so Model II runs take the same step as before."""
+    speed = check_positive("speed_m_per_s", speed_m_per_s)
+    poles = vehicle_poles(assemble(train), finite_run=True)
+    modes = guideway.beam.modes()
+    span_s = guideway.beam.span.span_length_m / speed
+    f_vehicle_hz = float(np.abs(poles).max()) / (2 * np.pi)
+    f_beam2_hz = float(modes.omega[min(1, modes.n_modes - 1)]) / (2 * np.pi)
+    dt = min(
+        1.0 / (TRAIN_STEPS_PER_PERIOD_VEHICLE * f_vehicle_hz),
+        1.0 / (TRAIN_STEPS_PER_PERIOD_BEAM2 * f_beam2_hz),
+        span_s / TRAIN_STEPS_PER_SPAN,
+    )
+    return span_s / math.ceil(span_s / dt)
+
+
+def _step_per_span(time_step: str | float, train: Train, guideway: Guideway, speed: float) -> float:
+    """The step [s] of a run for :func:`run_train`'s ``time_step``: a whole number of steps
+    per span crossing, none longer than the rule's (or the given) step."""
+    if isinstance(time_step, str):
+        if time_step not in TRAIN_TIME_STEPS:
+            raise GuidewayValueError(
+                "time_step", time_step, f"must be one of {TRAIN_TIME_STEPS} or a step [s] > 0"
+            )
+        if time_step == "study":
+            return train_time_step(train, guideway, speed_m_per_s=speed)
+        solver = CoupledSolver(standard_gravity=G, store_history=False)
+        dt = solver.time_step(train, guideway, speed_m_per_s=speed)
+    else:
+        dt = check_positive("time_step", time_step)
+    span_s = guideway.beam.span.span_length_m / speed
+    return span_s / math.ceil(span_s / dt)
+
 
 def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
     """A 25 m study span with scale ``y*`` (and ``f*``; default from the study's beam mass
@@ -245,6 +306,7 @@ def run_train(
     f_star_hz: float | None = None, speed_m_per_s: float = SPEED, irregularity: Any = None,
     *, settling_tolerance: float = SETTLING_TOLERANCE, settling_spans: int | None = None,
     max_settling_spans: int = MAX_SETTLING_SPANS, on_unsettled: str = "raise",
+    time_step: str | float = "auto",
 ) -> TrainRun:  # fmt: skip
     """One [NMI92 §5.3] run: a train of ``train_cars`` six-suspension cars (125 m/s by default)
     over a chain of single spans or two-span continuous beams, optionally with an
@@ -258,12 +320,18 @@ def run_train(
     (not span-periodic) profile never repeats, so its runs are not searched: they use
     ``settling_spans`` (default: where the same train on the smooth chain settles,
     :func:`settling_spans_for`) and report the period starting there.
+
+    ``time_step``: ``"study"`` the study step (:func:`train_time_step`), ``"contract"`` the
+    coupled solver's default step (its accuracy contract for histories: 5-15x more steps
+    for Model IV), a step [s], or ``"auto"`` (default): the study step on the smooth chain,
+    the contract step with an ``irregularity`` (the study step's convergence is shown for
+    the smooth chains); each made a whole number of steps per span.
     """
     case = (model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed_m_per_s)
     return run_trains(
         [case], irregularity=irregularity, settling_tolerance=settling_tolerance,
         settling_spans=settling_spans, max_settling_spans=max_settling_spans,
-        on_unsettled=on_unsettled,
+        on_unsettled=on_unsettled, time_step=time_step,
     )[0]  # fmt: skip
 
 
@@ -271,6 +339,7 @@ def run_trains(
     cases: Sequence[tuple[Any, ...]], *, irregularity: Any = None,
     settling_tolerance: float = SETTLING_TOLERANCE, settling_spans: int | None = None,
     max_settling_spans: int = MAX_SETTLING_SPANS, on_unsettled: str = "raise",
+    time_step: str | float = "auto",
 ) -> list[TrainRun]:  # fmt: skip
     """:func:`run_train` of every case (its positional arguments ``(model, f_u_hz,
     span_type, train_cars, y_star_m[, f_star_hz[, speed_m_per_s]])``, the options shared):
@@ -281,9 +350,10 @@ def run_trains(
     if on_unsettled not in ("raise", "flag"):
         raise GuidewayValueError("on_unsettled", on_unsettled, "must be 'raise' or 'flag'")
     jobs = [
-        _TrainJob.of(tuple(c), irregularity, settling_tolerance, settling_spans, max_settling_spans)
+        _TrainJob.of(tuple(c), irregularity, settling_tolerance, settling_spans,
+                     max_settling_spans, time_step)
         for c in cases
-    ]
+    ]  # fmt: skip
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, job in enumerate(jobs):
         groups.setdefault(job.structure, []).append(i)
@@ -312,30 +382,30 @@ class _TrainJob:
     @classmethod
     def of(
         cls, args: tuple[Any, ...], irregularity: Any, tolerance: float,
-        settling_spans: int | None, max_settling_spans: int,
+        settling_spans: int | None, max_settling_spans: int, time_step: str | float = "auto",
     ) -> _TrainJob:  # fmt: skip
         model, f_u_hz, span_type, train_cars, y_star_m = args[:5]
         f_star_hz = args[5] if len(args) > 5 else None
         speed = check_positive("speed_m_per_s", args[6] if len(args) > 6 else SPEED)
         span = span_for(check_positive("y_star_m", y_star_m), f_star_hz)
+        if time_step == "auto":
+            time_step = "study" if irregularity is None else "contract"
         if irregularity is not None and settling_spans is None:
             settling_spans = settling_spans_for(
                 model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed,
                 settling_tolerance=tolerance, max_settling_spans=max_settling_spans,
+                time_step=time_step,
             )  # fmt: skip
         chain = _Chain.of(span, span_type, train_cars, max_settling_spans, settling_spans)
         car = nmi92_flex_car(nmi92_flex_design(model, f_u_hz))
         train = Train.of_identical_cars(car, train_cars, NMI92_FLEX_SPAN_M)
-        solver = CoupledSolver(standard_gravity=G, store_history=False)
-        # a whole number of steps per span: every period's window starts and ends on a sample
-        span_s = NMI92_FLEX_SPAN_M / speed
-        n = math.ceil(span_s / solver.time_step(train, chain.guideway, speed_m_per_s=speed))
+        dt = _step_per_span(time_step, train, chain.guideway, speed)
         settling = _Settling(None if settling_spans is not None else tolerance)
         windows = tuple(chain.windows_s(speed))
         case = CoupledCase(
             vehicle=train, guideway=chain.guideway, speed_m_per_s=speed,
             irregularity=irregularity, duration_s=windows[-1][1], windows_s=windows,
-            stop_when=settling, time_step_s=span_s / n,
+            stop_when=settling, time_step_s=dt,
         )  # fmt: skip
         return cls((model, f_u_hz, span_type, train_cars, y_star_m), span, chain, settling,
                    case, tolerance, settling_spans is not None, max_settling_spans)  # fmt: skip
@@ -425,12 +495,15 @@ def settling_spans_for(
     model: str, f_u_hz: float, span_type: str, train_cars: int, y_star_m: float,
     f_star_hz: float | None = None, speed_m_per_s: float = SPEED, *,
     settling_tolerance: float = SETTLING_TOLERANCE, max_settling_spans: int = MAX_SETTLING_SPANS,
+    time_step: str | float = "auto",
 ) -> int:  # fmt: skip
     """Spans the train's front is onto the smooth chain when its period RMS has settled
-    (:func:`run_train` without irregularity; the start of the reported period)."""
+    (:func:`run_train` without irregularity at ``time_step``; the start of the reported
+    period)."""
     run = run_train(
         model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz, speed_m_per_s,
         settling_tolerance=settling_tolerance, max_settling_spans=max_settling_spans,
+        time_step=time_step,
     )  # fmt: skip
     return int(run.settled_spans)
 
@@ -457,17 +530,17 @@ def _window_rms(hist: Any, start_s: float, end_s: float) -> dict[str, npt.NDArra
     return out
 
 
-def _batch(cases: Sequence[tuple[Any, ...]]) -> list[TrainRun]:
-    return run_trains(cases)
+def _batch(cases: Sequence[tuple[Any, ...]], time_step: str | float = "auto") -> list[TrainRun]:
+    return run_trains(cases, time_step=time_step)
 
 
 def _run_batches(
     cases: Sequence[tuple[Any, ...]], workers: int, progress: ProgressCallback | None = None,
-    label: str = "",
+    label: str = "", time_step: str | float = "auto",
 ) -> list[TrainRun]:  # fmt: skip
-    """:func:`run_trains` of ``cases``: one batch per structure (model, f_u, span type,
-    cars), halved until there are ``workers`` batches, the batches over ``workers``
-    processes; ``progress`` hears the cases of the finished batches."""
+    """:func:`run_trains` of ``cases`` (at ``time_step``): one batch per structure (model,
+    f_u, span type, cars), halved until there are ``workers`` batches, the batches over
+    ``workers`` processes; ``progress`` hears the cases of the finished batches."""
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, case in enumerate(cases):
         groups.setdefault(tuple(case[:4]), []).append(i)
@@ -481,7 +554,8 @@ def _run_batches(
     if progress is not None:
         progress(label, 0, len(cases))
         on_done = lambda n: progress(label, int(sizes[n - 1]), len(cases))  # noqa: E731
-    runs = _map(_batch, [[cases[i] for i in b] for b in batches], workers, on_done)
+    func = functools.partial(_batch, time_step=time_step)
+    runs = _map(func, [[cases[i] for i in b] for b in batches], workers, on_done)
     out: list[TrainRun | None] = [None] * len(cases)
     for batch, got in zip(batches, runs, strict=True):
         for i, run in zip(batch, got, strict=True):
@@ -494,9 +568,11 @@ def section_5_3(
     cases: Sequence[tuple[str, float, str, int, float, float]] | None = None,
     workers: int | None = None,
     progress: ProgressCallback | None = None,
+    time_step: str | float = "auto",
 ) -> pd.DataFrame:
     """[NMI92 §5.3]: every (model, f_u), span type, train length and Table 5.2 span (or the
-    given ``(model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz)`` cases)."""
+    given ``(model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz)`` cases); the runs
+    at the study step (``time_step``: see :func:`run_train`)."""
     if cases is None:
         cases = [
             (model, f_u, span_type, cars, y_star, f_star)
@@ -505,7 +581,9 @@ def section_5_3(
             for cars in (1, 3)
             for y_star, f_star in NMI92_FLEX_SPANS
         ]
-    runs = _run_batches(list(cases), workers or default_workers(), progress, "Section 5.3")
+    runs = _run_batches(
+        list(cases), workers or default_workers(), progress, "Section 5.3", time_step
+    )
     rows = []
     for (model, f_u, span_type, cars, y_star, f_star), run in zip(cases, runs, strict=True):
         rows.append(
@@ -528,10 +606,12 @@ def train_speed_sweep(
     speeds_m_per_s: Sequence[float],
     *,
     workers: int | None = None,
+    time_step: str | float = "auto",
 ) -> pd.DataFrame:
-    """Train metrics versus speed (crossing-frequency ratio) on one span design."""
+    """Train metrics versus speed (crossing-frequency ratio) on one span design (the runs
+    at ``time_step``: see :func:`run_train`)."""
     cases = [(model, f_u_hz, span_type, train_cars, y_star_m, None, v) for v in speeds_m_per_s]
-    runs = _run_batches(cases, workers or default_workers())
+    runs = _run_batches(cases, workers or default_workers(), time_step=time_step)
     span = span_for(y_star_m)
     return pd.DataFrame(
         [
@@ -613,6 +693,7 @@ def span_design(
     max_iterations: int = 10,
     workers: int | None = None,
     worst: Callable[[tuple[str, float, str, float]], tuple[float, float]] | None = None,
+    time_step: str | float = "auto",
 ) -> pd.DataFrame:
     """Largest ``y*`` (least stiffness) at which the worst RMS acceleration over front,
     centre and rear of every car of a three-car train stays within each limit
@@ -625,8 +706,9 @@ def span_design(
     bracket, and its ``y*`` and RMS gap are interpolated there. ``y_star_cm`` is NaN when
     the limit holds up to the largest ``y*`` (the report's ">2.5"). ``worst`` maps
     ``(model, f_u, span_type, y*)`` to (worst RMS acceleration [g], RMS gap [m]); by default
-    a three-car coupled run (:func:`run_trains`: a round's runs stepped together, over
-    ``workers`` processes). The RMS is taken to grow with ``y*`` between runs.
+    a three-car coupled run (:func:`run_trains` at ``time_step``: a round's runs stepped
+    together, over ``workers`` processes). The RMS is taken to grow with ``y*`` between
+    runs.
     """
     check_positive("tolerance", tolerance)
 
@@ -635,7 +717,7 @@ def span_design(
             values = [worst((model, f_u_hz, span_type, y)) for y in ys]
         else:  # the runs of a round stepped together
             trains = [(model, f_u_hz, span_type, 3, y) for y in ys]
-            runs = _run_batches(trains, workers or default_workers())
+            runs = _run_batches(trains, workers or default_workers(), time_step=time_step)
             values = [(r.worst_acc_rms_g, r.gap_rms_m) for r in runs]
         evals.update(zip(ys, values, strict=True))
 
@@ -674,17 +756,21 @@ def span_design(
     return out
 
 
-def _design_case(args: tuple[str, float, str]) -> pd.DataFrame:
-    return span_design(*args, workers=1)
+def _design_case(args: tuple[str, float, str], time_step: str | float = "auto") -> pd.DataFrame:
+    return span_design(*args, workers=1, time_step=time_step)
 
 
 def table_5_3(
-    *, workers: int | None = None, progress: ProgressCallback | None = None
+    *,
+    workers: int | None = None,
+    progress: ProgressCallback | None = None,
+    time_step: str | float = "auto",
 ) -> pd.DataFrame:
-    """[NMI92 Table 5.3]: the six (model, f_u, span type) rows and three limits."""
+    """[NMI92 Table 5.3]: the six (model, f_u, span type) rows and three limits (the runs
+    at ``time_step``: see :func:`run_train`)."""
     cases = [(m, f, s) for m, f in FLEX_CASES for s in ("single", "double")]
     frames = _map(
-        _design_case,
+        functools.partial(_design_case, time_step=time_step),
         cases,
         workers or default_workers(),
         _reporter(progress, "Table 5.3", len(cases)),

@@ -431,7 +431,10 @@ def monte_carlo_flexible(
         model=model, f_u_hz=f_u_hz, span_type=span_type, train_cars=train_cars,
         y_star_m=y_star_m, spectrum=spectrum, wavelength_band_m=wavelength_band_m,
         spacing_m=spacing_m, amplitudes=amplitudes,
-        settling_spans=settling_spans_for(model, f_u_hz, span_type, train_cars, y_star_m),
+        # the contract step, as the runs over the profiles (run_train's time_step="auto")
+        settling_spans=settling_spans_for(
+            model, f_u_hz, span_type, train_cars, y_star_m, time_step="contract"
+        ),
     )  # fmt: skip
     seeds = list(range(seed, seed + n_runs))
     digest = _digest(setup)

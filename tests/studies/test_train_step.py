@@ -106,3 +106,22 @@ def test_time_step_choices_and_refusals():
     for bad in ("fine", -1e-3, 0.0):
         with pytest.raises(GuidewayValueError, match="time_step"):
             step(bad)
+
+
+def test_the_study_functions_pass_the_time_step_on():
+    """``section_5_3`` and ``train_speed_sweep`` run at the given ``time_step``: the same
+    values as ``run_train`` at it, and the default (the study step) differs from the
+    contract step's in the last digits only."""
+    from guideway.studies.flexible import section_5_3, train_speed_sweep
+
+    case = ("IV", 3.5, "single", 1, 0.025, 4.2)
+    contract = run_train(*case, time_step="contract")
+    study = run_train(*case)
+    table = section_5_3(cases=[case], workers=1, time_step="contract")
+    sweep = train_speed_sweep(*case[:5], [SPEED], workers=1, time_step="contract")
+    beam_mass_f_star = run_train(*case[:5], time_step="contract")  # the sweep's f*
+    for name in REPORTED:
+        assert table[name].iloc[0] == getattr(contract, name)
+        assert sweep[name].iloc[0] == getattr(beam_mass_f_star, name)
+        assert getattr(study, name) != getattr(contract, name)
+        assert getattr(study, name) == pytest.approx(getattr(contract, name), rel=5e-3)

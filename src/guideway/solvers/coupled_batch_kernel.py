@@ -197,12 +197,16 @@ def _outputs(
     coupling: bool,
     out: Any,
     u: Any,
+    live_rows: int,
+    nz_gt: Any,
 ) -> None:
     """One sample's vehicle outputs, midspan deflections, forces, displacements and moments
     into ``out`` (as :meth:`~guideway.solvers.coupled_system.CoupledSystem.outputs`); ``case`` =
     the case's ``(K_g, C_g, K_gg, C_gg, W, output rows (values, columns of [u, u', q, q',
     q'']), displacement rows, midspan shapes, curvatures, EI, their nonzero columns)``;
-    ``u`` work of size ``2 suspensions + 3 dofs``."""  # fmt: skip
+    ``u`` work of size ``2 suspensions + 3 dofs``. Midspans whose modes all lie past the
+    first ``live_rows`` beam-mode rows (beams at rest, :func:`_live_beams`) are 0;
+    ``nz_gt``: the nonzeros of ``(K_g, C_g)`` by columns (:func:`_vehicle_patterns`)."""
     kg, cg, kgg, cgg, weights, vals, cols, disp_rows, mid_shape, mid_curv, ei, mid_cols = case
     y, defl, force, disp, moment = out
     nv, m_in = qdd.size, beam.shape[0]
@@ -223,14 +227,15 @@ def _outputs(
         force[k] = weights[k]
         if coupling:
             aq, av = 0.0, 0.0
-            for i in range(nv):
+            for a in range(1, nz_gt[k, 0] + 1):
+                i = nz_gt[k, a]
                 aq += kg[i, k] * d[i]
                 av += cg[i, k] * v[i]
             force[k] += u[k] * kgg[k] - aq + ud[k] * cgg[k]
             force[k] -= av
     for s in range(defl.size):
         ad, am = 0.0, 0.0
-        for r in range(mid_cols[s, 0], mid_cols[s, 1]):
+        for r in range(mid_cols[s, 0], mid_cols[s, 1] if mid_cols[s, 0] < live_rows else 0):
             ad += mid_shape[s, r] * d[nv + r]
             am += mid_curv[s, r] * d[nv + r]
         defl[s], moment[s] = ad, -ei * am
@@ -287,7 +292,7 @@ def _scratch(nv: int, n: int, m_in: int, slots: int, nm: int, n_out: int, n_mid:
     solve = (np.empty((nv + m_in, nv + m_in)), np.empty(smax), np.empty(smax, np.int64),
              np.empty(smax), np.empty(nv + m_in), np.empty((3, m_in)),
              np.empty((2, m_in, m_in)), np.empty((2, m_in)),
-             np.empty(2 * m_in + 3 * nv))  # fmt: skip
+             np.empty(2 * m_in + 3 * nv), np.empty((m_in, m_in + 1), np.int64))  # fmt: skip
     pred = (np.empty(n), np.empty(n), np.empty(n), np.empty(nv))
     gather = (np.empty(m_in * slots, np.int64), np.empty((m_in * slots * nm, m_in)),
               np.empty((m_in * slots * nm, m_in)), np.zeros((n - nv) // nm, np.bool_),
@@ -313,10 +318,12 @@ def _support(nb: int, pa: Any, dpa: Any, nz: Any) -> None:
 @numba.njit(cache=True)
 def _rhs(s: int, nv: int, nm: int, active: Any, pa: Any, dpa: Any, nz: Any, z: Any, zd: Any,
          fixed: Any, pv: Any, pd: Any, w: Any, af: float, sel: Any, rhs: Any,
-         work: Any) -> None:  # fmt: skip
+         work: Any, vpat: Any) -> None:  # fmt: skip
     """The right-hand side of the reduced system (the sums of
     :func:`~guideway.solvers.coupled_stepper.coupled_steps` in the same order) over the
-    nonzeros of ``P`` only (:func:`_support`)."""
+    nonzeros of ``P`` (:func:`_support`) and of the vehicle's matrices (``vpat``,
+    :func:`_vehicle_patterns`) only."""
+    nz_g, nz_gt, nz_v = vpat[0], vpat[1], vpat[2]
     cv, kv, kg, cg, kgg, cgg, weights, beam_c, beam_k, speed = fixed
     m_in, nb = z.size, s - nv
     for i in range(nv):
@@ -334,14 +341,17 @@ def _rhs(s: int, nv: int, nm: int, active: Any, pa: Any, dpa: Any, nz: Any, z: A
             uud[k] -= pa[q, k] * pv[r] + speed * dpa[q, k] * pd[r]
     for i in range(nv):
         acc = 0.0
-        for k in range(m_in):
+        for a in range(1, nz_g[i, 0] + 1):
+            k = nz_g[i, a]
             acc += kg[i, k] * uu[k] + cg[i, k] * uud[k]
-        for c in range(nv):
+        for a in range(1, nz_v[i, 0] + 1):
+            c = nz_v[i, a]
             acc -= cv[i, c] * pv[c] + kv[i, c] * pd[c]
         rhs[i] = (1.0 - af) * acc - w[i]
     for k in range(m_in):
         fk[k] = weights[k] + kgg[k] * uu[k] + cgg[k] * uud[k]
-        for i in range(nv):
+        for a in range(1, nz_gt[k, 0] + 1):
+            i = nz_gt[k, a]
             fk[k] -= kg[i, k] * pd[i] + cg[i, k] * pv[i]
     for q in range(nb):
         r = sel[nv + q]
@@ -353,10 +363,44 @@ def _rhs(s: int, nv: int, nm: int, active: Any, pa: Any, dpa: Any, nz: Any, z: A
 
 
 @numba.njit(cache=True)
+def _pattern(a: Any, b: Any) -> Any:
+    """Per row ``r`` of ``a`` and ``b`` (same shape) the columns where either is nonzero:
+    ``out[r, 0]`` of them, in ascending order in ``out[r, 1:]``. The loops over these rows
+    skip exact zeros only (a train's cars are independent blocks), keeping the order of the
+    other terms, so the sums are those of the dense loops."""
+    out = np.zeros((a.shape[0], a.shape[1] + 1), np.int64)
+    _pattern_into(a, b, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _vehicle_patterns(fixed: Any, mv: Any, mv_inv: Any) -> Any:
+    """Nonzero patterns (:func:`_pattern`) of the vehicle's fixed matrices: ``(K_g, C_g)``
+    by rows and by columns, ``(C_v, K_v)``, ``M_v`` and ``M_v^-1``."""
+    cv, kv, kg, cg = fixed[0], fixed[1], fixed[2], fixed[3]
+    kgt, cgt = np.ascontiguousarray(kg.T), np.ascontiguousarray(cg.T)
+    return (_pattern(kg, cg), _pattern(kgt, cgt), _pattern(cv, kv), _pattern(mv, mv),
+            _pattern(mv_inv, mv_inv))  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _pattern_into(a: Any, b: Any, out: Any) -> None:
+    """:func:`_pattern` into ``out``."""
+    for r in range(a.shape[0]):
+        c = 0
+        for j in range(a.shape[1]):
+            if a[r, j] != 0.0 or b[r, j] != 0.0:
+                c += 1
+                out[r, c] = j
+        out[r, 0] = c
+
+
+@numba.njit(cache=True)
 def _per_h(h: float, coef: Any, mv: Any, fixed: Any, beam_m: Any) -> Any:
     """What the step's system needs of ``h`` alone: with ``E_vv, A1, A2, D1, D2, D_b`` of
     :func:`~guideway.solvers.coupled_kernel._per_step_size`, ``E_vv^-1``, ``A1, A2``,
-    ``S = A1^T E_vv^-1``, ``U1 = D1 - S A1``, ``U2 = D2 - S A2`` and ``D_b``
+    ``S = A1^T E_vv^-1``, ``U1 = D1 - S A1``, ``U2 = D2 - S A2``, ``D_b`` and the nonzero
+    patterns (:func:`_pattern`) of ``(A1, A2)``, ``S``, ``(U1, U2)`` and ``E_vv^-1``
     (:func:`_schur_solve`)."""
     e_vv, a1, a2, d1, d2, diag = _per_step_size(h, coef, mv, fixed, beam_m)
     nv, m_in = a1.shape
@@ -375,21 +419,25 @@ def _per_h(h: float, coef: Any, mv: Any, fixed: Any, beam_m: Any) -> Any:
         u2[k, k] += d2[k]
     d12 = np.empty((2, m_in))
     d12[0], d12[1] = d1, d2
-    return (e_inv, np.ascontiguousarray(a1), np.ascontiguousarray(a2), s_mat, u1, u2, d12,
-            diag)  # fmt: skip
+    a1, a2 = np.ascontiguousarray(a1), np.ascontiguousarray(a2)
+    patterns = (_pattern(a1, a2), _pattern(s_mat, s_mat), _pattern(u1, u2),
+                _pattern(e_inv, e_inv))  # fmt: skip
+    return e_inv, a1, a2, s_mat, u1, u2, d12, diag, patterns
 
 
 @numba.njit(cache=True)
 def _schur_solve(s: int, nv: int, pa: Any, dpa: Any, nz: Any, per_h: Any, sel: Any,
-                 rhs: Any, work: Any, x: Any, g12: Any, h12: Any, small: Any) -> None:  # fmt: skip
+                 rhs: Any, work: Any, x: Any, g12: Any, h12: Any, small: Any,
+                 g_nz: Any) -> None:  # fmt: skip
     """``rhs <- E^-1 rhs`` for the step's system ``E = [[E_vv, A1 P^T + A2 P'^T], [P A1^T,
     D_b + P (D1 P^T + D2 P'^T)]]`` through the suspension inputs ``y = A1^T x_v + (D1 P^T +
     D2 P'^T) x_b``: ``x_b = D_b^-1 (r_b - P y)``; with ``G1 = P^T D_b^-1 P``, ``G2 = P'^T
     D_b^-1 P``, ``h = P^T D_b^-1 r_b``, ``P'^T D_b^-1 r_b`` and the vehicle block
     eliminated by its inverse (:func:`_per_h`): ``(I + U1 G1 + U2 G2) y = D1 h1 + D2 h2 + S
     r_v'`` with ``r_v' = r_v - A1 h1 - A2 h2``, then ``x_v = E_vv^-1 (r_v' + A1 G1 y + A2
-    G2 y)``. Zeros of ``P`` (a mode is under the pads of its own beam only) are skipped."""
-    e_inv, a1, a2, s_mat, u1, u2, d12, diag = per_h
+    G2 y)``. Zeros of ``P`` (a mode is under the pads of its own beam only) and of ``G1,
+    G2`` (pads on different beams; pattern ``g_nz``, :func:`_pattern`) are skipped."""
+    e_inv, a1, a2, s_mat, u1, u2, d12, diag, patterns = per_h
     m_in, nb = pa.shape[1], s - nv
     g1, g2, h1, h2 = g12[0], g12[1], h12[0], h12[1]
     g12[:] = 0.0
@@ -407,8 +455,9 @@ def _schur_solve(s: int, nv: int, pa: Any, dpa: Any, nz: Any, per_h: Any, sel: A
                 m = nz[q, c]
                 g1[k, m] += pk * dinv * pa[q, m]
                 g2[k, m] += dk * dinv * pa[q, m]
+    _pattern_into(g1, g2, g_nz)
     _vehicle_block(nv, m_in, rhs, e_inv, a1, a2, s_mat, u1, u2, d12, g1, g2, h1, h2, work,
-                   small)  # fmt: skip
+                   small, (*patterns, g_nz))  # fmt: skip
     for q in range(nb):
         acc = rhs[nv + q]
         for a in range(1, nz[q, 0] + 1):
@@ -419,60 +468,67 @@ def _schur_solve(s: int, nv: int, pa: Any, dpa: Any, nz: Any, per_h: Any, sel: A
 @numba.njit(cache=True)
 def _vehicle_block(nv: int, m_in: int, rhs: Any, e_inv: Any, a1: Any, a2: Any, s_mat: Any,
                    u1: Any, u2: Any, d12: Any, g1: Any, g2: Any, h1: Any, h2: Any, work: Any,
-                   small: Any) -> None:  # fmt: skip
+                   small: Any, patterns: Any) -> None:  # fmt: skip
     """The suspension inputs ``y`` into ``small[:m_in]`` and ``x_v`` into ``rhs[:nv]`` (the
-    equations of :func:`_schur_solve`)."""
+    equations of :func:`_schur_solve`; products over the nonzeros of ``patterns``)."""
     d1, d2 = d12[0], d12[1]
+    nz_a, nz_s, nz_u, nz_e, nz_g = patterns
     rv = small[m_in:]
     for i in range(nv):
         acc = rhs[i]
-        for k in range(m_in):
+        for a in range(1, nz_a[i, 0] + 1):
+            k = nz_a[i, a]
             acc -= a1[i, k] * h1[k] + a2[i, k] * h2[k]
         rv[i] = acc
     for k in range(m_in):
         acc = 0.0
-        for i in range(nv):
-            acc += s_mat[k, i] * rv[i]
+        for a in range(1, nz_s[k, 0] + 1):
+            acc += s_mat[k, nz_s[k, a]] * rv[nz_s[k, a]]
         small[k] = d1[k] * h1[k] + d2[k] * h2[k] + acc
-    for k in range(m_in):
-        for m in range(m_in):
-            acc = 0.0
-            for j in range(m_in):
-                acc += u1[k, j] * g1[j, m] + u2[k, j] * g2[j, m]
-            work[k, m] = acc
+    for k in range(m_in):  # I + U1 G1 + U2 G2, each entry's sum in ascending j
+        work[k, :m_in] = 0.0
+        for a in range(1, nz_u[k, 0] + 1):
+            j = nz_u[k, a]
+            uk1, uk2 = u1[k, j], u2[k, j]
+            for c in range(1, nz_g[j, 0] + 1):
+                m = nz_g[j, c]
+                work[k, m] += uk1 * g1[j, m] + uk2 * g2[j, m]
         work[k, k] += 1.0
     _solve_in_place(work, small, m_in)
     for m in range(m_in):  # t1 = G1 y, t2 = G2 y into h1, h2
         h1[m], h2[m] = 0.0, 0.0
     for j in range(m_in):
-        for m in range(m_in):
+        for c in range(1, nz_g[j, 0] + 1):
+            m = nz_g[j, c]
             h1[j] += g1[j, m] * small[m]
             h2[j] += g2[j, m] * small[m]
     for i in range(nv):
-        for k in range(m_in):
+        for a in range(1, nz_a[i, 0] + 1):
+            k = nz_a[i, a]
             rv[i] += a1[i, k] * h1[k] + a2[i, k] * h2[k]
     for i in range(nv):
         acc = 0.0
-        for c in range(nv):
-            acc += e_inv[i, c] * rv[c]
+        for a in range(1, nz_e[i, 0] + 1):
+            acc += e_inv[i, nz_e[i, a]] * rv[nz_e[i, a]]
         rhs[i] = acc
 
 
 @numba.njit(cache=True)
 def _predict(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv: Any,
-             w: Any) -> None:  # fmt: skip
+             w: Any, n: int, nz_m: Any) -> None:  # fmt: skip
     """``pd = d + h v + (1/2 - beta) h^2 a``, ``pv = v + (1 - gamma) h a``, ``w = a_m M a +
-    a_f g`` of every unknown (``state = (d, v, a, g)``)."""
+    a_f g`` of the first ``n`` unknowns (``state = (d, v, a, g)``; ``nz_m``: the nonzeros
+    of ``M``)."""
     am, af, gamma, beta = coef[0], coef[1], coef[2], coef[3]
     c1, c2 = (0.5 - beta) * h * h, (1.0 - gamma) * h
-    nv, n = mv.shape[0], state.shape[1]
+    nv = mv.shape[0]
     for r in range(n):
         pd[r] = state[0, r] + h * state[1, r] + c1 * state[2, r]
         pv[r] = state[1, r] + c2 * state[2, r]
     for r in range(nv):
         acc = 0.0
-        for c in range(nv):
-            acc += mv[r, c] * state[2, c]
+        for a in range(1, nz_m[r, 0] + 1):
+            acc += mv[r, nz_m[r, a]] * state[2, nz_m[r, a]]
         w[r] = am * acc + af * state[3, r]
     for r in range(nv, n):
         w[r] = am * (beam_m[r - nv] * state[2, r]) + af * state[3, r]
@@ -480,17 +536,18 @@ def _predict(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv:
 
 @numba.njit(cache=True)
 def _correct(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv: Any,
-             w: Any) -> None:  # fmt: skip
-    """``d = pd + beta h^2 a``, ``v = pv + gamma h a``, ``g = -((1 - a_m) M a + w)/(1 - a_f)``."""
+             w: Any, n: int, nz_m: Any) -> None:  # fmt: skip
+    """``d = pd + beta h^2 a``, ``v = pv + gamma h a``, ``g = -((1 - a_m) M a + w)/(1 - a_f)``
+    of the first ``n`` unknowns."""
     am, af, gamma, beta = coef[0], coef[1], coef[2], coef[3]
-    nv, n = mv.shape[0], state.shape[1]
+    nv = mv.shape[0]
     for r in range(n):
         state[0, r] = pd[r] + beta * h * h * state[2, r]
         state[1, r] = pv[r] + gamma * h * state[2, r]
     for r in range(nv):
         acc = 0.0
-        for c in range(nv):
-            acc += mv[r, c] * state[2, c]
+        for a in range(1, nz_m[r, 0] + 1):
+            acc += mv[r, nz_m[r, a]] * state[2, nz_m[r, a]]
         state[3, r] = -((1.0 - am) * acc + w[r]) / (1.0 - af)
     for r in range(nv, n):
         state[3, r] = -((1.0 - am) * beam_m[r - nv] * state[2, r] + w[r]) / (1.0 - af)
@@ -508,13 +565,14 @@ def _free_e(h: float, coef: Any, beam_m: Any, beam_c: Any, beam_k: Any, out: Any
 
 @numba.njit(cache=True)
 def _free_modes(coef: Any, coupling: bool, beam: Any, phi: Any, is_active: Any, nv: int,
-                fixed: Any, e_free: Any, pd: Any, pv: Any, w: Any, state: Any) -> None:  # fmt: skip
-    """New accelerations of the beam modes under no pad (uncoupled, one by one; ``E`` of
-    each from :func:`_free_e`)."""
+                fixed: Any, e_free: Any, pd: Any, pv: Any, w: Any, state: Any,
+                n_live: int) -> None:  # fmt: skip
+    """New accelerations of the modes of the first ``n_live`` beams under no pad (uncoupled,
+    one by one; ``E`` of each from :func:`_free_e`); the active beams' flags are cleared."""
     af = coef[1]
     weights, beam_c, beam_k = fixed[6], fixed[7], fixed[8]
     nm = phi.shape[3]
-    for b in range(is_active.size):
+    for b in range(n_live):
         if is_active[b]:
             is_active[b] = False
             continue
@@ -527,25 +585,34 @@ def _free_modes(coef: Any, coupling: bool, beam: Any, phi: Any, is_active: Any, 
 
 @numba.njit(cache=True)
 def _step(h: float, per_h: Any, e_free: Any, state: Any, z: Any, zd: Any, mv: Any,
-          beam_m: Any, fixed: Any, coef: Any, coupling: bool, work: Any) -> None:  # fmt: skip
+          beam_m: Any, fixed: Any, coef: Any, coupling: bool, work: Any,
+          n_live: int, vpat: Any) -> int:  # fmt: skip
     """One generalised-alpha step ``h`` of a case under the operators in ``work[0]`` (the
-    step of :func:`~guideway.solvers.coupled_stepper.coupled_steps`, compiled)."""
+    step of :func:`~guideway.solvers.coupled_stepper.coupled_steps`, compiled), of the
+    first ``n_live`` beams (:func:`_live_beams`: those past are at rest and stay so; raised
+    to cover every beam under a pad). Returns ``n_live``."""
     (beam, phi, dphi), solve, (pd, pv, w, _), gather, _ = work
-    e, rhs, sel, scratch, small, work3, g12, h12, _ = solve
+    e, rhs, sel, scratch, small, work3, g12, h12, _, g_nz = solve
     active, pa, dpa, is_active, nz = gather
     nv, nm = mv.shape[0], phi.shape[3]
-    _predict(h, coef, mv, beam_m, state, pd, pv, w)
     na = _gather(beam[0], phi[0], dphi[0], nm, active, pa, dpa) if coupling else 0
+    for k in range(beam.shape[1]):
+        for j in range(beam.shape[2]):
+            n_live = max(n_live, beam[0, k, j] + 1)
+    _predict(h, coef, mv, beam_m, state, pd, pv, w, nv + n_live * nm, vpat[3])
     s = nv + na * nm
     _support(s - nv, pa, dpa, nz)
-    _rhs(s, nv, nm, active, pa, dpa, nz, z, zd, fixed, pv, pd, w, coef[1], sel, rhs, work3)
-    _schur_solve(s, nv, pa, dpa, nz, per_h, sel, rhs, e, scratch, g12, h12, small)
+    _rhs(s, nv, nm, active, pa, dpa, nz, z, zd, fixed, pv, pd, w, coef[1], sel, rhs, work3,
+         vpat)  # fmt: skip
+    _schur_solve(s, nv, pa, dpa, nz, per_h, sel, rhs, e, scratch, g12, h12, small, g_nz)
     for r in range(s):
         state[2, sel[r]] = rhs[r]
     for q in range(na):
         is_active[active[q]] = True
-    _free_modes(coef, coupling, beam, phi, is_active, nv, fixed, e_free, pd, pv, w, state)
-    _correct(h, coef, mv, beam_m, state, pd, pv, w)
+    _free_modes(coef, coupling, beam, phi, is_active, nv, fixed, e_free, pd, pv, w, state,
+                n_live)  # fmt: skip
+    _correct(h, coef, mv, beam_m, state, pd, pv, w, nv + n_live * nm, vpat[3])
+    return n_live
 
 
 @numba.njit(cache=True)
@@ -556,19 +623,35 @@ def _case_outputs(b: int, veh: Any, mid: Any) -> Any:
 
 
 @numba.njit(cache=True)
+def _live_beams(state: Any, nv: int, nm: int) -> int:
+    """How many beams from the first one hold a nonzero state (``(4, n)``: ``d, v, a, g``).
+    The beams past them are at rest and unloaded (no pad has reached them), so they stay
+    exactly at rest: the steps skip them, which changes no number, and a step's cost does
+    not grow with the chain's length."""
+    for b in range((state.shape[1] - nv) // nm - 1, -1, -1):
+        for r in range(nv + b * nm, nv + (b + 1) * nm):
+            for q in range(4):
+                if state[q, r] != 0.0:
+                    return b + 1
+    return 0
+
+
+@numba.njit(cache=True)
 def _record(t: float, state: Any, z: Any, zd: Any, mv_inv: Any, case: Any, speed: float,
-            coupling: bool, work: Any, acc: Any) -> None:  # fmt: skip
+            coupling: bool, work: Any, acc: Any, live_rows: int, vpat: Any) -> None:  # fmt: skip
     """Outputs of a case's state under the operators in ``work[0]`` into ``work``'s sample
-    arrays, added to its metrics at the sample time ``t``."""
+    arrays, added to its metrics at the sample time ``t`` (beam modes past ``live_rows``
+    at rest; ``vpat``: :func:`_vehicle_patterns`)."""
     (beam, phi, dphi), solve, (_, _, _, qdd), _, sample = work
     nv = mv_inv.shape[0]
+    nz_mi = vpat[4]
     for r in range(nv):
         acc_r = 0.0
-        for c in range(nv):
-            acc_r += mv_inv[r, c] * state[3, c]
+        for a in range(1, nz_mi[r, 0] + 1):
+            acc_r += mv_inv[r, nz_mi[r, a]] * state[3, nz_mi[r, a]]
         qdd[r] = -acc_r
     _outputs(state[0], state[1], qdd, beam[0], phi[0], dphi[0], z, zd, case, speed,
-             coupling, sample, solve[8])  # fmt: skip
+             coupling, sample, solve[8], live_rows, vpat[1])  # fmt: skip
     _accumulate(t, sample[0], sample[1], sample[4], acc)
 
 
@@ -587,6 +670,8 @@ def _case_steps(b: int, state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_b
     beam_m, e_free = beams[0][b], np.empty(beams[0].shape[1])
     h_prev = -1.0
     per_h = _per_h(1.0, coef, mv, fixed, beam_m)
+    n_live = _live_beams(state[b], nv, nm)
+    vpat = _vehicle_patterns(fixed, mv, mv_inv)
     for i in range(pos[b], count[b]):
         h = tc[b, i] - (tc[b, i - 1] if i > 0 else t_before[b])
         # a step of the nominal size dt (to rounding of the sample times) is dt: one system
@@ -600,14 +685,13 @@ def _case_steps(b: int, state: Any, pos: Any, count: Any, tc: Any, brk: Any, t_b
         t_ops = tc[b, i] - eps[b] * brk[b, i]  # left limits at a kink
         beam, phi, dphi = work[0]
         _pad_ops(t_ops, b, geo, beam[0], phi[0], dphi[0])
-        _step(
-            h, per_h, e_free, state[b], z[b, i], zd[b, i], mv, beam_m, fixed, coef, coupling, work
-        )
+        n_live = _step(h, per_h, e_free, state[b], z[b, i], zd[b, i], mv, beam_m, fixed, coef,
+                       coupling, work, n_live, vpat)  # fmt: skip
         if brk[b, i]:  # the caller restarts from the right limits and records the sample
             pos[b] = i + 1
             return
         _record(tc[b, i], state[b], z[b, i], zd[b, i], mv_inv, case, speed, coupling, work,
-                case_acc)  # fmt: skip
+                case_acc, n_live * nm, vpat)  # fmt: skip
         if keep:
             for q in range(5):
                 out[q][b, i] = work[4][q]
@@ -656,7 +740,8 @@ def record_sample(
     case_acc = (acc[0][b], acc[1][b], acc[2][b], acc[3][b], acc[4][b], acc[5][b], acc[6][b])
     beam, phi, dphi = work[0]
     _pad_ops(t_ops, b, geo, beam[0], phi[0], dphi[0])
+    vpat = _vehicle_patterns(_case_fixed(b, veh, beams, geo[0][b]), veh[0][b], veh[1][b])
     _record(t, state, z, zd, veh[1][b], _case_outputs(b, veh, mid), geo[0][b], coupling, work,
-            case_acc)  # fmt: skip
+            case_acc, n - nv, vpat)  # fmt: skip
     for q in range(5):
         out[q][:] = work[4][q]

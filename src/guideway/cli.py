@@ -126,9 +126,12 @@ def _clean_errors(func: F) -> F:
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         OUTPUTS.reset()
+        from guideway.studies.workers import one_blas_thread
+
         saved = _install_signal_handlers()
         try:
-            return func(*args, **kwargs)
+            with one_blas_thread():  # small matrices: BLAS threads only contend
+                return func(*args, **kwargs)
         except (GuidewayValueError, SolverError) as exc:
             for i, line in enumerate(_error_lines(str(exc))):
                 click.echo(("error: " if i == 0 else "") + line, err=True)

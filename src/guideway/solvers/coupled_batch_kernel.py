@@ -183,23 +183,9 @@ def _inputs(d: Any, v: Any, beam: Any, phi: Any, dphi: Any, z: Any, zd: Any, nv:
 
 
 @numba.njit(cache=True)
-def _outputs(
-    d: Any,
-    v: Any,
-    qdd: Any,
-    beam: Any,
-    phi: Any,
-    dphi: Any,
-    z: Any,
-    zd: Any,
-    case: Any,
-    speed: float,
-    coupling: bool,
-    out: Any,
-    u: Any,
-    live_rows: int,
-    nz_gt: Any,
-) -> None:
+def _outputs(d: Any, v: Any, qdd: Any, beam: Any, phi: Any, dphi: Any, z: Any, zd: Any,
+             case: Any, speed: float, coupling: bool, out: Any, u: Any, live_rows: int,
+             nz_gt: Any) -> None:  # fmt: skip
     """One sample's vehicle outputs, midspan deflections, forces, displacements and moments
     into ``out`` (as :meth:`~guideway.solvers.coupled_system.CoupledSystem.outputs`); ``case`` =
     the case's ``(K_g, C_g, K_gg, C_gg, W, output rows (values, columns of [u, u', q, q',

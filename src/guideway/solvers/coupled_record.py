@@ -12,7 +12,7 @@ gap at or below its clearance: the record then says so and the run stops there.
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -30,7 +30,6 @@ __all__ = [
 FloatArray = npt.NDArray[np.floating[Any]]
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True)
 class CoupledWindow:
     """Metrics of a coupled run over one time window ``window_s`` [s].
 
@@ -38,13 +37,41 @@ class CoupledWindow:
     ``rms_over_samples`` by the time between its first and last sample (the two agree when
     samples fall on the window's ends); ``peak`` is the largest ``|y|`` and
     ``max_deflection_m`` the largest midspan deflection [m, down] at the window's samples.
+    Each is labelled on first access from the window's final statistics (a run's settling
+    watch reads one of them per window).
     """
 
-    window_s: tuple[float, float]
-    rms: xr.Dataset
-    rms_over_samples: xr.Dataset
-    peak: xr.Dataset
-    max_deflection_m: xr.DataArray
+    def __init__(self, system: CoupledSystem, stats: WindowStats) -> None:
+        self.window_s = stats.window_s
+        self._system = system
+        self._sum_sq, self._peak = stats.sum_sq.copy(), stats.peak.copy()
+        self._max_deflection = stats.max_deflection.copy()
+        self._samples_s = (stats.first_s, stats.last_s)
+
+    def _dataset(self, values: FloatArray, attrs: dict[str, Any] | None = None) -> xr.Dataset:
+        return outputs_to_dataset(values, self._system.model, leading_dims=(), attrs=attrs)
+
+    @functools.cached_property
+    def rms(self) -> xr.Dataset:
+        start, end = self.window_s
+        attrs = {"window_start_s": start, "window_end_s": end, "quantity": "rms"}
+        return self._dataset(np.sqrt(self._sum_sq / (end - start)), attrs)
+
+    @functools.cached_property
+    def rms_over_samples(self) -> xr.Dataset:
+        first, last = self._samples_s
+        attrs = {"window_start_s": first, "window_end_s": last, "quantity": "rms"}
+        return self._dataset(np.sqrt(self._sum_sq / (last - first)), attrs)
+
+    @functools.cached_property
+    def peak(self) -> xr.Dataset:
+        return self._dataset(self._peak)
+
+    @functools.cached_property
+    def max_deflection_m(self) -> xr.DataArray:
+        coords = {"midspan_x_m": ("midspan", self._system.midspans_m)}
+        return xr.DataArray(self._max_deflection, dims="midspan", coords=coords,
+                            attrs={"units": "m"})  # fmt: skip
 
 
 class WindowStats:
@@ -127,19 +154,8 @@ class RunAccumulator:
         return rms, peaks
 
     def window(self, index: int) -> CoupledWindow:
-        """:class:`CoupledWindow` of window ``index``."""
-        stats = self.windows[index]
-        rms, peak = self.window_datasets(index)
-        over = outputs_to_dataset(
-            stats.rms(over_samples=True)[None], self.system.model, leading_dims=("design",),
-            squeeze_design=True, attrs={"window_start_s": stats.first_s,
-                                        "window_end_s": stats.last_s, "quantity": "rms"},
-        )  # fmt: skip
-        coords = {"midspan_x_m": ("midspan", self.system.midspans_m)}
-        defl = xr.DataArray(stats.max_deflection, dims="midspan", coords=coords,
-                            attrs={"units": "m"})  # fmt: skip
-        return CoupledWindow(window_s=stats.window_s, rms=rms, rms_over_samples=over, peak=peak,
-                             max_deflection_m=defl)  # fmt: skip
+        """:class:`CoupledWindow` of window ``index`` (its statistics so far)."""
+        return CoupledWindow(self.system, self.windows[index])
 
     def maxima(self) -> tuple[xr.DataArray, xr.DataArray]:
         """Largest midspan deflection [m, down] and sagging moment [N m] over the run."""

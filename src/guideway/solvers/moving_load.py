@@ -21,6 +21,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
+import numba
 import numpy as np
 import numpy.typing as npt
 import xarray as xr
@@ -238,12 +239,22 @@ def integrate_modes(modes: object, forces: FloatArray, dt: float) -> FloatArray:
         phi, g0, g1 = discretise(system.a[m], system.b[m], dt)
         phis[m], g0s[m], g1s[m] = phi, g0[:, 0], g1[:, 0]
     forcing = forces[:-1, :, :, None] * g0s + forces[1:, :, :, None] * g1s  # (T-1, B, M, 2)
-    state = np.zeros((*forces.shape[1:], 2))
     eta = np.zeros((*forces.shape, 2))
-    for i in range(forces.shape[0] - 1):
-        state = np.einsum("mij,bmj->bmi", phis, state) + forcing[i]
-        eta[i + 1] = state
+    _modal_recurrence(phis, np.ascontiguousarray(forcing), eta)
     return eta
+
+
+@numba.njit(cache=True)
+def _modal_recurrence(phis: FloatArray, forcing: FloatArray, eta: FloatArray) -> None:
+    """``eta[i + 1, b, m] = Phi_m eta[i, b, m] + forcing[i, b, m]`` from ``eta[0] = 0`` (the
+    exact per-mode recurrence of :func:`integrate_modes`, compiled: a Python loop over the
+    steps cost a few microseconds per step)."""
+    for i in range(forcing.shape[0]):
+        for b in range(forcing.shape[1]):
+            for m in range(forcing.shape[2]):
+                s0, s1 = eta[i, b, m, 0], eta[i, b, m, 1]
+                eta[i + 1, b, m, 0] = phis[m, 0, 0] * s0 + phis[m, 0, 1] * s1 + forcing[i, b, m, 0]
+                eta[i + 1, b, m, 1] = phis[m, 1, 0] * s0 + phis[m, 1, 1] * s1 + forcing[i, b, m, 1]
 
 
 def pressure_load_max_deflection(

@@ -39,6 +39,7 @@ from guideway.models.parameter_sets import (
 from guideway.models.vehicle import Train
 from guideway.solvers.coupled import CoupledCase, CoupledSolver
 from guideway.solvers.moving_load import pressure_load_max_deflection
+from guideway.studies.workers import init_worker
 
 __all__ = [
     "FLEX_CASES",
@@ -95,7 +96,7 @@ def _map(
             if on_done:
                 on_done(len(out))
         return out
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=init_worker) as pool:
         futures = [pool.submit(func, item) for item in items]
         for n, _ in enumerate(as_completed(futures), start=1):
             if on_done:

@@ -38,6 +38,7 @@ import pandas as pd
 import xarray as xr
 
 from guideway.errors import GuidewayValueError, MissingDependencyError, StoreError, closest_match
+from guideway.studies.workers import init_worker
 
 __all__ = [
     "DEFAULT_MAX_CASES",
@@ -1001,10 +1002,12 @@ def require_distributed() -> tuple[Any, Any]:
 
 def _worker_ignores_sigint() -> None:
     """Pool workers leave Ctrl-C to the parent (which commits and reports), so that a
-    terminal's SIGINT to the whole process group prints no traceback per worker."""
+    terminal's SIGINT to the whole process group prints no traceback per worker; one BLAS
+    thread each (:mod:`guideway.studies.workers`)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    init_worker()
 
 
 def _safe(

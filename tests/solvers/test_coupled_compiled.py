@@ -60,7 +60,7 @@ def test_single_spans_and_a_train_on_a_cambered_chain():
 def test_two_span_beams_with_dashpots_to_the_guideway_and_output_points():
     """Model IV (B_u between the magnet and the guideway) on two-span continuous beams (modes
     from the finite-element shapes), three cars; the tip of a pad entering a beam has a pad
-    slope before its (quadrature) pad average leaves zero: both steppers treat it alike."""
+    slope while its (exact) pad average is still near zero: both steppers treat it alike."""
     train = Train.of_identical_cars(nmi92_flex_car(nmi92_flex_design("IV", 3.5)), 3, 25.0)
     guideway = Guideway(beam=ContinuousBeam(span=span_for(0.01), n_spans=2, n_modes=12), n_beams=3)
     _both(train, guideway, {"time_step_s": 2e-4, "points_m": (3.0,)}, speed_m_per_s=V,

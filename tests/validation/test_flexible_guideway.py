@@ -159,6 +159,23 @@ def test_pressure_load_check_values():
     assert fast / low_single[0] == pytest.approx(1.64, rel=0.03)
 
 
+@pytest.mark.parametrize("vc", [0.1, 0.2])
+def test_two_span_pressure_loads_longer_than_a_span_agree_at_low_speed(vc):
+    """A load at least one span long loads the first span alike for every length until its
+    front passes the middle pier (its tail is still off the beam): near-static, the largest
+    midspan deflection is the same for L_p/L_s = 1 to 3. The exact pad averages of the
+    finite-element modes give that within 1e-4 (measured <= 7e-8); a composite Gauss rule
+    over the load spread the values by 2-3 %."""
+    span = study_span(y_star=0.01, f_star=5.0)
+    double = Guideway(beam=ContinuousBeam(span=span, n_spans=2, n_modes=12), n_beams=1)
+    values = [
+        pressure_load_max_deflection(double, load_length_over_span=lp,
+                                     crossing_frequency_ratio=vc, vehicle_weight_n=W)
+        for lp in (1.0, 1.5, 2.0, 3.0)
+    ]  # fmt: skip
+    assert max(values) / min(values) - 1.0 < 1e-4
+
+
 @pytest.fixture(scope="module")
 def six_suspension_run():
     span = study_span(0.005, 9.4)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import itertools
 import math
 
 import numpy as np
@@ -41,8 +40,6 @@ from guideway.errors import (
 __all__ = ["BeamModes", "ContinuousBeam", "Guideway", "RayleighDamping", "Span"]
 
 FloatArray = npt.NDArray[np.float64]
-
-_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -119,7 +116,9 @@ class BeamModes:
 
     ``shape(X)`` returns ``Phi_m(X)`` (n_modes, ...) with ``Phi = 0`` outside ``[0, L_b]``;
     ``pad_average(X, L_p)`` returns ``(1/L_p) int_{X-L_p/2}^{X+L_p/2} Phi_m`` (point value
-    for ``L_p = 0``).
+    for ``L_p = 0``), exactly: by the closed-form antiderivative of the sines, or of the
+    piecewise-cubic finite-element shapes (``_node_integrals``: ``int_0^{X_i} Phi_m`` at
+    every node ``X_i``, filled in from ``_nodes`` and ``_dofs`` when not given).
     """
 
     length_m: float
@@ -129,6 +128,11 @@ class BeamModes:
     _closed_form_span: float | None = None
     _nodes: FloatArray | None = None
     _dofs: FloatArray | None = None  # (n_nodes, 2, n_modes): deflection and slope
+    _node_integrals: FloatArray | None = None  # (n_nodes, n_modes)
+
+    def __post_init__(self) -> None:
+        if self._nodes is not None and self._dofs is not None and self._node_integrals is None:
+            object.__setattr__(self, "_node_integrals", _node_integrals(self._nodes, self._dofs))
 
     @property
     def n_modes(self) -> int:
@@ -214,6 +218,10 @@ class BeamModes:
         return average, scale * (powers[:, 1].imag - powers[:, 0].imag)
 
     def pad_average(self, x_m: npt.ArrayLike, pad_length_m: float) -> FloatArray:
+        """``(1/L_p) int_{X-L_p/2}^{X+L_p/2} Phi_m dX'`` (n_modes, ...), ``Phi = 0`` outside
+        the beam, exactly: ``(I(b) - I(a)) / L_p`` with ``I`` the antiderivative (``-cos``
+        of the sines; the quartics of the finite-element shapes, :meth:`_fe_integral`) and
+        ``a, b`` the pad's ends clipped to ``[0, L_b]``. ``Phi_m(X)`` for ``L_p = 0``."""
         x = np.asarray(x_m, dtype=float)
         if pad_length_m <= 0.0:
             return self.shape(x)
@@ -226,14 +234,32 @@ class BeamModes:
             k = m * np.pi / span
             val = math.sqrt(2.0) * (np.cos(k * a[None]) - np.cos(k * b[None])) / k
             return np.asarray(val / pad_length_m, dtype=float)
-        # composite Gauss over 4 sub-intervals (the shapes are piecewise cubic)
-        total = np.zeros((self.n_modes, *x.shape))
-        edges = np.linspace(-half, half, 5)
-        for lo, hi in itertools.pairwise(edges):
-            mid, rad = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            for gx, gw in zip(_GAUSS_X, _GAUSS_W, strict=True):
-                total += gw * rad * self.shape(x + mid + rad * gx)
-        return np.asarray(total / pad_length_m, dtype=float)
+        return self._fe_integral(x - half, x + half) * (1.0 / pad_length_m)
+
+    def _fe_integral(self, lo: FloatArray, hi: FloatArray) -> FloatArray:
+        """``int_lo^hi Phi_m`` (n_modes, ...) of the finite-element shapes, zero outside
+        ``[0, L_b]``: ``I(b) - I(a)`` with ``a, b`` the ends clipped to the beam and
+        ``I(X) = int_0^X Phi_m`` = the node integral at the start of ``X``'s element plus the
+        quartic within it (:func:`_element_integrals`); the node integrals cancel exactly
+        when both ends are in one element."""
+        assert self._nodes is not None
+        assert self._dofs is not None
+        assert self._node_integrals is not None
+        ea, qa = _element_integrals(self._nodes, np.clip(lo, 0.0, self.length_m))
+        eb, qb = _element_integrals(self._nodes, np.clip(hi, 0.0, self.length_m))
+        d, prefix = self._dofs, self._node_integrals
+
+        def modes_first(a: FloatArray) -> FloatArray:
+            return np.moveaxis(a, -1, 0)
+
+        def local(e: npt.NDArray[np.intp], q: tuple[FloatArray, ...]) -> FloatArray:
+            return (
+                q[0][None] * modes_first(d[e, 0]) + q[1][None] * modes_first(d[e, 1])
+                + q[2][None] * modes_first(d[e + 1, 0]) + q[3][None] * modes_first(d[e + 1, 1])
+            )  # fmt: skip
+
+        nodes_part = modes_first(prefix[eb]) - modes_first(prefix[ea])
+        return np.asarray(nodes_part + (local(eb, qb) - local(ea, qa)), dtype=float)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True, slots=True)
@@ -373,6 +399,49 @@ class ContinuousBeam:
         """Natural frequencies and shapes (cached per beam; the arrays are read-only, since
         every later call hands out the same objects)."""
         return _read_only(_modes(self))
+
+
+def _element_integrals(
+    nodes: FloatArray, x: FloatArray
+) -> tuple[npt.NDArray[np.intp], tuple[FloatArray, ...]]:
+    """Element ``e`` of each ``x`` in ``[0, L_b]`` and the integrals from its start node to
+    ``x`` of the four Hermite shape functions, ``h int_0^s N_i``, ``s = (x - X_e)/h``::
+
+        h (s - s^3 + s^4/2),  h^2 (s^2/2 - 2 s^3/3 + s^4/4),  h (s^3 - s^4/2),
+        h^2 (-s^3/3 + s^4/4)
+
+    (weights of the start node's deflection and slope, then the end node's)."""
+    e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, nodes.size - 2)
+    h = nodes[e + 1] - nodes[e]
+    return e, _hermite_integrals(h, (x - nodes[e]) / h)
+
+
+def _hermite_integrals(h: FloatArray, s: FloatArray) -> tuple[FloatArray, ...]:
+    """The four integrals of :func:`_element_integrals` for element lengths ``h``, ``s``."""
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        h * s * (1.0 + s2 * (-1.0 + 0.5 * s)),
+        h * h * s2 * (0.5 + s * (-2.0 / 3.0 + 0.25 * s)),
+        h * s3 * (1.0 - 0.5 * s),
+        h * h * s3 * (-1.0 / 3.0 + 0.25 * s),
+    )
+
+
+def _node_integrals(nodes: FloatArray, dofs: FloatArray) -> FloatArray:
+    """``int_0^{X_i} Phi_m`` at every node ``(n_nodes, n_modes)``: the prefix sums of the
+    element integrals ``h (w_e + w_{e+1})/2 + h^2 (theta_e - theta_{e+1})/12`` (evaluated by
+    :func:`_element_integrals` at ``s = 1``, the same polynomials as within an element)."""
+    h = np.diff(nodes)
+    e = np.arange(h.size)
+    q = _hermite_integrals(h, np.ones_like(h))
+    whole = (
+        q[0][:, None] * dofs[e, 0] + q[1][:, None] * dofs[e, 1]
+        + q[2][:, None] * dofs[e + 1, 0] + q[3][:, None] * dofs[e + 1, 1]
+    )  # fmt: skip
+    out = np.zeros((nodes.size, dofs.shape[2]))
+    out[1:] = np.cumsum(whole, axis=0)
+    return out
 
 
 def _read_only(modes: BeamModes) -> BeamModes:

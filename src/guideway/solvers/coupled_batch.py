@@ -25,7 +25,6 @@ import numpy as np
 import numpy.typing as npt
 
 from guideway.errors import GuidewayValueError
-from guideway.models.beams import _GAUSS_W, _GAUSS_X
 from guideway.solvers.coupled_batch_kernel import batch_steps, record_sample
 from guideway.solvers.coupled_record import CoupledWindow, RunAccumulator
 from guideway.solvers.coupled_stepper import AlphaMethod, chunk_times, initial_state, input_breaks
@@ -134,18 +133,6 @@ def check_structure(systems: Sequence[CoupledSystem]) -> None:
                 )  # fmt: skip
 
 
-def _gauss(pads: FloatArray) -> FloatArray:
-    """Per suspension the composite Gauss rule of ``BeamModes.pad_average``: sub-interval
-    centres, scaled abscissae and weights ``(suspensions, 3, 4, 6)``."""
-    out = np.zeros((pads.size, 3, 4, _GAUSS_X.size))
-    for k, pad in enumerate(pads):
-        edges = np.linspace(-0.5 * pad, 0.5 * pad, 5)
-        for q in range(4):
-            mid, rad = 0.5 * (edges[q] + edges[q + 1]), 0.5 * (edges[q + 1] - edges[q])
-            out[k, 0, q], out[k, 1, q], out[k, 2, q] = mid, rad * _GAUSS_X, _GAUSS_W * rad
-    return out
-
-
 def _geometry(systems: Sequence[CoupledSystem]) -> tuple[Any, ...]:
     """The ``geo`` tuple of :mod:`~guideway.solvers.coupled_batch_kernel`."""
     c = np.ascontiguousarray
@@ -159,12 +146,13 @@ def _geometry(systems: Sequence[CoupledSystem]) -> tuple[Any, ...]:
     )
     nodes = c([np.zeros(1) if closed else m._nodes for m in modes])
     dofs = c([np.zeros((1, 2, nm)) if closed else m._dofs for m in modes])
+    integrals = c([np.zeros((1, nm)) if closed else m._node_integrals for m in modes])
     return (
         np.array([s.speed_m_per_s for s in systems]), np.array([s.origin0_m for s in systems]),
         c([s.model.input_positions_m for s in systems]), c(pads),
         np.array([s.guideway.start_m for s in systems]), np.array(lengths),
         np.array([m._closed_form_span or 0.0 for m in modes]), nodes, dofs,
-        c([_gauss(p) for p in pads]), systems[0].guideway.beam_starts_m().size, closed, slots,
+        integrals, systems[0].guideway.beam_starts_m().size, closed, slots,
     )  # fmt: skip
 
 

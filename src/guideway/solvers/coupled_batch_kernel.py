@@ -3,7 +3,7 @@
 One call advances every case of a batch over its sample times (a chunk), computing at each
 step the beams under each pad and the pad averages and slopes of their modes (the
 closed-form modes ``sqrt(2) sin(m pi X / L)`` by one complex rotation per pad end, the
-finite-element modes by the same composite Gauss rule as
+finite-element modes by the same closed-form antiderivative as
 :meth:`~guideway.models.beams.BeamModes.pad_average`), then the generalised-alpha step of
 :func:`~guideway.solvers.coupled_stepper.coupled_steps` (helpers in
 :mod:`guideway.solvers.coupled_kernel`), the sample's outputs (those of
@@ -38,6 +38,22 @@ __all__ = ["batch_steps", "record_sample"]
 _SQRT2 = math.sqrt(2.0)
 
 
+@numba.njit(cache=True, inline="always")
+def _fe_element(x: float, nodes: Any) -> tuple[int, float, float]:
+    """Element ``e`` of ``x`` (``searchsorted(nodes, x, side="right") - 1``, clipped to the
+    elements), its length ``h`` and ``s = (x - X_e) / h``: a guess for equal elements,
+    corrected by walking to the element whose nodes bracket ``x``."""
+    last = nodes.size - 2
+    guess = (x - nodes[0]) / (nodes[last + 1] - nodes[0]) * (last + 1)
+    e = last if guess >= last else (int(guess) if guess > 0.0 else 0)  # NaN: 0
+    while e < last and nodes[e + 1] <= x:
+        e += 1
+    while e > 0 and nodes[e] > x:
+        e -= 1
+    h = nodes[e + 1] - nodes[e]
+    return e, h, (x - nodes[e]) / h
+
+
 @numba.njit(cache=True)
 def _fe_add(x: float, length: float, nodes: Any, dofs: Any, weight: float, slope: bool,
             out: Any) -> None:  # fmt: skip
@@ -45,16 +61,7 @@ def _fe_add(x: float, length: float, nodes: Any, dofs: Any, weight: float, slope
     finite-element modes (nodal deflections and slopes ``dofs``); nothing outside the beam."""
     if x < 0.0 or x > length:
         return
-    lo, hi = 0, nodes.size
-    while lo < hi:  # searchsorted(nodes, x, side="right")
-        mid = (lo + hi) // 2
-        if nodes[mid] <= x:
-            lo = mid + 1
-        else:
-            hi = mid
-    e = min(max(lo - 1, 0), nodes.size - 2)
-    h = nodes[e + 1] - nodes[e]
-    s = (x - nodes[e]) / h
+    e, h, s = _fe_element(x, nodes)
     s2, s3 = s * s, s * s * s
     if slope:
         n1, n2 = (-6 * s + 6 * s2) / h, 1 - 4 * s + 3 * s2
@@ -69,27 +76,51 @@ def _fe_add(x: float, length: float, nodes: Any, dofs: Any, weight: float, slope
         )  # fmt: skip
 
 
-@numba.njit(cache=True)
-def _fe_pad(x: float, pad: float, length: float, nodes: Any, dofs: Any, gauss: Any,
+@numba.njit(cache=True, inline="always")
+def _fe_end(x: float, length: float, nodes: Any) -> tuple[int, Any, Any]:
+    """At a pad end ``x``: the element of ``x`` clipped to ``[0, L]``, the integrals from its
+    start node of the four Hermite shape functions there (``models.beams._hermite_integrals``)
+    and the shape functions at ``x`` (zero outside the beam)."""
+    e, h, s = _fe_element(min(max(x, 0.0), length), nodes)
+    s2 = s * s
+    s3 = s2 * s
+    q = (
+        h * s * (1.0 + s2 * (-1.0 + 0.5 * s)),
+        h * h * s2 * (0.5 + s * (-2.0 / 3.0 + 0.25 * s)),
+        h * s3 * (1.0 - 0.5 * s),
+        h * h * s3 * (-1.0 / 3.0 + 0.25 * s),
+    )
+    if not 0.0 <= x <= length:
+        return e, q, (0.0, 0.0, 0.0, 0.0)
+    return e, q, (1 - 3 * s2 + 2 * s3, h * (s - 2 * s2 + s3), 3 * s2 - 2 * s3, h * (-s2 + s3))
+
+
+@numba.njit(cache=True, inline="always")
+def _fe_pad(x: float, pad: float, length: float, nodes: Any, dofs: Any, integrals: Any,
             phi: Any, dphi: Any) -> None:  # fmt: skip
-    """Pad average and slope of finite-element modes at ``x``: composite Gauss (``gauss`` =
-    sub-interval centres, scaled abscissae and weights ``(3, 4, 6)``), ends difference."""
-    phi[:] = 0.0
-    dphi[:] = 0.0
+    """Pad average and slope of finite-element modes at ``x`` (point values for ``pad = 0``),
+    as :meth:`~guideway.models.beams.BeamModes.pad_average` (the same operations): the
+    antiderivative at the ends clipped to the beam, ``integrals`` (``int_0^{X_i} Phi_m`` per
+    node) plus the quartic within the end's element; ends difference of ``Phi`` for the slope."""
     if pad <= 0.0:
+        phi[:] = 0.0
+        dphi[:] = 0.0
         _fe_add(x, length, nodes, dofs, 1.0, False, phi)
         _fe_add(x, length, nodes, dofs, 1.0, True, dphi)
         return
-    for q in range(gauss.shape[1]):
-        for p in range(gauss.shape[2]):
-            _fe_add(x + gauss[0, q, p] + gauss[1, q, p], length, nodes, dofs, gauss[2, q, p],
-                    False, phi)  # fmt: skip
     half = 0.5 * pad
-    _fe_add(x + half, length, nodes, dofs, 1.0, False, dphi)
-    _fe_add(x - half, length, nodes, dofs, -1.0, False, dphi)
+    ea, qa, na = _fe_end(x - half, length, nodes)
+    eb, qb, nb = _fe_end(x + half, length, nodes)
+    inv = 1.0 / pad
     for m in range(phi.size):
-        phi[m] /= pad
-        dphi[m] /= pad
+        da0, da1, da2, da3 = dofs[ea, 0, m], dofs[ea, 1, m], dofs[ea + 1, 0, m], dofs[ea + 1, 1, m]
+        db0, db1, db2, db3 = dofs[eb, 0, m], dofs[eb, 1, m], dofs[eb + 1, 0, m], dofs[eb + 1, 1, m]
+        local_a = qa[0] * da0 + qa[1] * da1 + qa[2] * da2 + qa[3] * da3
+        local_b = qb[0] * db0 + qb[1] * db1 + qb[2] * db2 + qb[3] * db3
+        phi[m] = ((integrals[eb, m] - integrals[ea, m]) + (local_b - local_a)) * inv
+        shape_a = na[0] * da0 + na[1] * da1 + na[2] * da2 + na[3] * da3
+        shape_b = nb[0] * db0 + nb[1] * db1 + nb[2] * db2 + nb[3] * db3
+        dphi[m] = (shape_b - shape_a) / pad
 
 
 @numba.njit(cache=True)
@@ -126,7 +157,7 @@ def _pad_ops(t: float, b: int, geo: Any, beam: Any, phi: Any, dphi: Any) -> None
     modes)``: the pad averages of :meth:`~guideway.solvers.coupled_system.CoupledSystem.operators`
     in compact form."""
     speed, origin0, x_in, pads, start, length = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    span, nodes, dofs, gauss, n_beams, closed = geo[6], geo[7], geo[8], geo[9], geo[10], geo[11]
+    span, nodes, dofs, integ, n_beams, closed = geo[6], geo[7], geo[8], geo[9], geo[10], geo[11]
     m_in, slots = beam.shape
     for k in range(m_in):
         x = origin0[b] + speed[b] * t + x_in[b, k]
@@ -143,7 +174,7 @@ def _pad_ops(t: float, b: int, geo: Any, beam: Any, phi: Any, dphi: Any) -> None
             if closed:
                 _closed_pad(x_rel, pads[b, k], length[b], span[b], phi[k, j], dphi[k, j])
             else:
-                _fe_pad(x_rel, pads[b, k], length[b], nodes[b], dofs[b], gauss[b, k],
+                _fe_pad(x_rel, pads[b, k], length[b], nodes[b], dofs[b], integ[b],
                         phi[k, j], dphi[k, j])  # fmt: skip
             for mode in range(phi.shape[2]):
                 if phi[k, j, mode] != 0.0 or dphi[k, j, mode] != 0.0:

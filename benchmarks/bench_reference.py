@@ -46,6 +46,7 @@ from guideway.studies.flexible import (
     LP_OVER_LS,
     VC_GRID,
     pressure_figure,
+    run_train,
     section_5_3,
     span_design,
 )
@@ -112,6 +113,10 @@ def main() -> None:
         raise SystemExit(f"agreement check failed: {worst:.2e} > {TOLERANCE:g}")
     if args.rigid_only:
         return
+    # warm-up: numba compiles the coupled and moving-load kernels on the first call of a
+    # machine (~30 s, then cached on disk); a steady-state timing leaves that out
+    run_train("II", 3.5, "single", 1, 0.01, max_settling_spans=4, on_unsettled="flag")
+    pressure_figure("single", lp_over_ls=(1.0,), crossing_frequency_ratios=(1.0,), workers=1)
     flex = np.zeros(4)
     failed = []
     for part, (ours_f, ref_f, compare) in _flex_parts(args.quick).items():

@@ -105,3 +105,16 @@ def test_a_case_of_a_batch_leaves_it_when_its_stop_when_says_so():
         for a, b in zip(alone.windows, got.windows, strict=True):
             np.testing.assert_allclose(b.rms.acceleration.values, a.rms.acceleration.values,
                                        rtol=1e-10)  # fmt: skip
+
+
+def test_window_rms_at_is_the_labelled_rms_of_those_outputs():
+    """``CoupledWindow.rms_at`` (what a settling watch reads, unlabelled) equals the
+    window's labelled ``rms`` selected by quantity and location, exactly."""
+    window = _run().windows[2]
+    acc = window.rms["acceleration"]
+    for location in ("center", "s1", "s6"):
+        want = acc.values[acc.point_location.values == location]
+        assert want.size
+        np.testing.assert_array_equal(window.rms_at("acceleration", location), want)
+    np.testing.assert_array_equal(window.rms_at("gap"), window.rms["gap"].values)
+    assert window.rms_at("acceleration", "nowhere").size == 0

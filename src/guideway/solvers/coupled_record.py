@@ -63,6 +63,17 @@ class CoupledWindow:
         attrs = {"window_start_s": first, "window_end_s": last, "quantity": "rms"}
         return self._dataset(np.sqrt(self._sum_sq / (last - first)), attrs)
 
+    def rms_at(self, quantity: str, location: str | None = None) -> FloatArray:
+        """The RMS over the window (``rms``'s values) of every output of ``quantity`` (at
+        ``location``: ``"center"``, ``"s1"``, ...; every car), unlabelled: what a settling
+        watch needs without building a dataset."""
+        rows = [
+            i for i, info in enumerate(self._system.model.outputs)
+            if info.quantity == quantity and (location is None or info.location == location)
+        ]  # fmt: skip
+        start, end = self.window_s
+        return np.sqrt(self._sum_sq[rows] / (end - start))
+
     @functools.cached_property
     def peak(self) -> xr.Dataset:
         return self._dataset(self._peak)

@@ -272,10 +272,8 @@ def span_for(y_star_m: float, f_star_hz: float | None = None) -> Span:
 def _reported(window: Any) -> npt.NDArray[np.float64]:
     """(centre, front, rear) RMS acceleration [g], worst car, and the largest RMS gap [m]
     of a :class:`~guideway.solvers.coupled.CoupledWindow`."""
-    acc = window.rms["acceleration"]
-    loc = acc.point_location.values
-    values = [float(acc.values[loc == k].max()) / G for k in ("center", "s1", "s6")]
-    return np.array([*values, float(window.rms["gap"].values.max())])
+    values = [float(window.rms_at("acceleration", k).max()) / G for k in ("center", "s1", "s6")]
+    return np.array([*values, float(window.rms_at("gap").max())])
 
 
 def _changes(values: Sequence[npt.NDArray[np.float64]]) -> npt.NDArray[np.float64]:

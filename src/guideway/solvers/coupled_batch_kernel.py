@@ -322,14 +322,9 @@ def _scratch(nv: int, n: int, m_in: int, slots: int, nm: int, n_out: int, n_mid:
 @numba.njit(cache=True)
 def _support(nb: int, pa: Any, dpa: Any, nz: Any) -> None:
     """Per mode row ``q`` of the reduced system the suspensions acting on it: ``nz[q, 0]``
-    of them, in ``nz[q, 1:]`` (a mode sees the pads on its own beam only)."""
-    for q in range(nb):
-        c = 0
-        for k in range(pa.shape[1]):
-            if pa[q, k] != 0.0 or dpa[q, k] != 0.0:
-                c += 1
-                nz[q, c] = k
-        nz[q, 0] = c
+    of them, in ``nz[q, 1:]`` (a mode sees the pads on its own beam only; :func:`_pattern`
+    of the first ``nb`` rows of ``P, P'``)."""
+    _pattern_into(pa[:nb], dpa[:nb], nz)
 
 
 @numba.njit(cache=True)

@@ -206,3 +206,14 @@ def test_report_of_a_missing_source_is_a_clear_error(tmp_path):
     result = CliRunner().invoke(main, ["report", str(tmp_path / "nothing")])
     assert result.exit_code == 2
     assert "results store file or a reference-study folder" in result.output
+
+
+def test_report_of_a_folder_without_results_is_a_clear_error(tmp_path):
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("not a result\n")
+    result = CliRunner().invoke(main, ["report", str(folder)])
+    assert result.exit_code == 2
+    assert "holds no results" in result.output
+    assert "guideway reference" in result.output
+    assert not (folder / "report.html").exists()

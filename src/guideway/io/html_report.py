@@ -217,6 +217,7 @@ def write_report(
         text = magnet_report(src)
         target = Path(out) if out else src / "report.html"
     elif src.is_dir():
+        _check_reference_folder(src)
         text = reference_report(src, include=include)
         target = Path(out) if out else src / "report.html"
     elif src.is_file():
@@ -230,6 +231,25 @@ def write_report(
         )
     write_text_atomic(target, text)
     return target
+
+
+#: files of a folder written by ``guideway reference`` (any one of them makes it one)
+_REFERENCE_FILES = ("summary.csv", "table_*.csv", "comparison_*.csv", "fig_5_*.csv",
+                    "section_5_3.csv")  # fmt: skip
+
+
+def _check_reference_folder(src: Path) -> None:
+    """A folder with none of the reference study's files is a mistake (a wrong path, a run
+    not made yet): say so instead of writing an empty report."""
+    if not any(next(src.glob(pattern), None) for pattern in _REFERENCE_FILES):
+        from guideway.errors import GuidewayValueError
+
+        raise GuidewayValueError(
+            "source", str(src),
+            "holds no results: give a folder written by `guideway reference` (summary.csv, "
+            "table_*.csv, ...) or by `guideway run` on a [magnets] scenario "
+            "(magnet_summary.csv), or a results store file",
+        )  # fmt: skip
 
 
 def _sweep_figure(done: pd.DataFrame, axes: list[str], metric: str) -> str:

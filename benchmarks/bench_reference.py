@@ -40,7 +40,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from guideway.models.parameter_sets import NMI92_FLEX_SPANS
 from guideway.studies.flexible import (
     FLEX_CASES,
     LP_OVER_LS,
@@ -48,6 +47,7 @@ from guideway.studies.flexible import (
     pressure_figure,
     run_train,
     section_5_3,
+    section_5_3_cases,
     span_design,
 )
 from guideway.studies.reference import (
@@ -150,13 +150,7 @@ def main() -> None:
 def _flex_parts(quick: bool) -> dict[str, tuple[Any, Any, Any]]:
     """Section 5's parts: (guideway, reference, max relative difference) each."""
     lps, vcs = ((1.0, 3.0), VC_GRID[::7]) if quick else (LP_OVER_LS, VC_GRID)
-    trains = [
-        (model, f_u, span_type, cars, y_star, f_star)
-        for model, f_u in FLEX_CASES
-        for span_type in ("single", "double")
-        for cars in (1, 3)
-        for y_star, f_star in NMI92_FLEX_SPANS
-    ]
+    trains = section_5_3_cases()
     rows = [(m, f, s) for m, f in FLEX_CASES for s in ("single", "double")]
     if quick:
         trains, rows = trains[:4], rows[:1]

@@ -58,6 +58,7 @@ __all__ = [
     "run_train",
     "run_trains",
     "section_5_3",
+    "section_5_3_cases",
     "settling_spans_for",
     "span_design",
     "table_5_3",
@@ -562,6 +563,18 @@ def _run_batches(
     return [r for r in out if r is not None]
 
 
+def section_5_3_cases() -> list[tuple[str, float, str, int, float, float]]:
+    """The 48 [NMI92 §5.3] runs ``(model, f_u_hz, span_type, train_cars, y_star_m,
+    f_star_hz)``: every (model, f_u), span type, train of 1 or 3 cars and Table 5.2 span."""
+    return [
+        (model, f_u, span_type, cars, y_star, f_star)
+        for model, f_u in FLEX_CASES
+        for span_type in ("single", "double")
+        for cars in (1, 3)
+        for y_star, f_star in NMI92_FLEX_SPANS
+    ]
+
+
 def section_5_3(
     *,
     cases: Sequence[tuple[str, float, str, int, float, float]] | None = None,
@@ -573,13 +586,7 @@ def section_5_3(
     given ``(model, f_u_hz, span_type, train_cars, y_star_m, f_star_hz)`` cases); the runs
     at the study step (``time_step``: see :func:`run_train`)."""
     if cases is None:
-        cases = [
-            (model, f_u, span_type, cars, y_star, f_star)
-            for model, f_u in FLEX_CASES
-            for span_type in ("single", "double")
-            for cars in (1, 3)
-            for y_star, f_star in NMI92_FLEX_SPANS
-        ]
+        cases = section_5_3_cases()
     runs = _run_batches(
         list(cases), workers or default_workers(), progress, "Section 5.3", time_step
     )

@@ -16,6 +16,14 @@ The cases share a structure (vehicle degrees of freedom, suspensions, outputs, b
 modes per beam); every per-case array has a leading case axis. A step that ends on a kink
 of the inputs (``brk``) stops the case there: the caller restarts it from the right limits
 and records that sample with :func:`record_sample`.
+
+The helpers of a step and of a sample are compiled inline into the step loop
+(``inline="always"``): as separate compiled calls, each call passed its tuples of arrays
+and array views across a function boundary (building and reference-counting them) and
+cost about a third of a crossing's time; inlined, the arithmetic is the same (results
+bit-identical) and one crossing of ``benchmarks/bench_coupled.py`` runs in 0.034 s instead
+of 0.050 s. The price is a longer first compilation (about 10 s more, once per machine:
+numba caches the compiled code).
 """
 
 from __future__ import annotations
@@ -123,7 +131,7 @@ def _fe_pad(x: float, pad: float, length: float, nodes: Any, dofs: Any, integral
         dphi[m] = (shape_b - shape_a) / pad
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _closed_pad(x: float, pad: float, length: float, span: float, phi: Any, dphi: Any) -> None:
     """Pad average and slope of the modes ``sqrt(2) sin(m pi X / span)`` at ``x`` (point
     values for ``pad = 0``): ``cos, sin`` of mode ``m`` at each end as the ``m``-th power of
@@ -150,7 +158,7 @@ def _closed_pad(x: float, pad: float, length: float, span: float, phi: Any, dphi
         pa, pb = pa * ra, pb * rb
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pad_ops(t: float, b: int, geo: Any, beam: Any, phi: Any, dphi: Any) -> None:
     """Beams under each pad and their modes' pad averages and slopes at ``t`` of case ``b``
     into ``beam`` ``(suspensions, J)`` (``-1``: none) and ``phi, dphi`` ``(suspensions, J,
@@ -185,7 +193,7 @@ def _pad_ops(t: float, b: int, geo: Any, beam: Any, phi: Any, dphi: Any) -> None
                 dphi[k, j, :] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _row_dot(rows: Any, o: int, x: Any) -> float:
     """``rows[o] . x`` (no views in the loop)."""
     acc = 0.0
@@ -194,7 +202,7 @@ def _row_dot(rows: Any, o: int, x: Any) -> float:
     return acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _inputs(d: Any, v: Any, beam: Any, phi: Any, dphi: Any, z: Any, zd: Any, nv: int,
             speed: float, coupling: bool, u: Any, ud: Any) -> None:  # fmt: skip
     """What each suspension sees: ``u = z - P^T eta``, ``u' = z' - P^T eta' - v P'^T eta``."""
@@ -213,7 +221,7 @@ def _inputs(d: Any, v: Any, beam: Any, phi: Any, dphi: Any, z: Any, zd: Any, nv:
                 ud[k] -= phi[k, j, mode] * v[r] + speed * dphi[k, j, mode] * d[r]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _outputs(d: Any, v: Any, qdd: Any, beam: Any, phi: Any, dphi: Any, z: Any, zd: Any,
              case: Any, speed: float, coupling: bool, out: Any, u: Any, live_rows: int,
              nz_gt: Any) -> None:  # fmt: skip
@@ -263,7 +271,7 @@ def _outputs(d: Any, v: Any, qdd: Any, beam: Any, phi: Any, dphi: Any, z: Any, z
         disp[p] = acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _accumulate(t: float, y: Any, defl: Any, moment: Any, acc: Any) -> None:
     """Add one sample (time ``t``) to one case's metrics ``acc`` = ``(windows (W, 2), times
     (W, 4): first, last, previous sample and whether there is one, sum of y^2 dt, peak |y|,
@@ -290,7 +298,7 @@ def _accumulate(t: float, y: Any, defl: Any, moment: Any, acc: Any) -> None:
         times[w, 3] = 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _case_fixed(b: int, veh: Any, beams: Any, speed: float) -> Any:
     """The fixed arrays of the steps (damping, stiffness, input rows, weights, beam damping
     and stiffness, speed) of case ``b``."""
@@ -319,7 +327,7 @@ def _scratch(nv: int, n: int, m_in: int, slots: int, nm: int, n_out: int, n_mid:
     return ops, solve, pred, gather, sample
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _support(nb: int, pa: Any, dpa: Any, nz: Any) -> None:
     """Per mode row ``q`` of the reduced system the suspensions acting on it: ``nz[q, 0]``
     of them, in ``nz[q, 1:]`` (a mode sees the pads on its own beam only; :func:`_pattern`
@@ -327,7 +335,7 @@ def _support(nb: int, pa: Any, dpa: Any, nz: Any) -> None:
     _pattern_into(pa[:nb], dpa[:nb], nz)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rhs(s: int, nv: int, nm: int, active: Any, pa: Any, dpa: Any, nz: Any, z: Any, zd: Any,
          fixed: Any, pv: Any, pd: Any, w: Any, af: float, sel: Any, rhs: Any,
          work: Any, vpat: Any) -> None:  # fmt: skip
@@ -395,7 +403,7 @@ def _vehicle_patterns(fixed: Any, mv: Any, mv_inv: Any) -> Any:
             _pattern(mv_inv, mv_inv))  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pattern_into(a: Any, b: Any, out: Any) -> None:
     """:func:`_pattern` into ``out``."""
     for r in range(a.shape[0]):
@@ -437,7 +445,7 @@ def _per_h(h: float, coef: Any, mv: Any, fixed: Any, beam_m: Any) -> Any:
     return e_inv, a1, a2, s_mat, u1, u2, d12, diag, patterns
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _schur_solve(s: int, nv: int, pa: Any, dpa: Any, nz: Any, per_h: Any, sel: Any,
                  rhs: Any, work: Any, x: Any, g12: Any, h12: Any, small: Any,
                  g_nz: Any) -> None:  # fmt: skip
@@ -477,7 +485,7 @@ def _schur_solve(s: int, nv: int, pa: Any, dpa: Any, nz: Any, per_h: Any, sel: A
         rhs[nv + q] = x[q] * acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _vehicle_block(nv: int, m_in: int, rhs: Any, e_inv: Any, a1: Any, a2: Any, s_mat: Any,
                    u1: Any, u2: Any, d12: Any, g1: Any, g2: Any, h1: Any, h2: Any, work: Any,
                    small: Any, patterns: Any) -> None:  # fmt: skip
@@ -525,7 +533,7 @@ def _vehicle_block(nv: int, m_in: int, rhs: Any, e_inv: Any, a1: Any, a2: Any, s
         rhs[i] = acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _predict(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv: Any,
              w: Any, n: int, nz_m: Any) -> None:  # fmt: skip
     """``pd = d + h v + (1/2 - beta) h^2 a``, ``pv = v + (1 - gamma) h a``, ``w = a_m M a +
@@ -546,7 +554,7 @@ def _predict(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv:
         w[r] = am * (beam_m[r - nv] * state[2, r]) + af * state[3, r]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _correct(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv: Any,
              w: Any, n: int, nz_m: Any) -> None:  # fmt: skip
     """``d = pd + beta h^2 a``, ``v = pv + gamma h a``, ``g = -((1 - a_m) M a + w)/(1 - a_f)``
@@ -565,7 +573,7 @@ def _correct(h: float, coef: Any, mv: Any, beam_m: Any, state: Any, pd: Any, pv:
         state[3, r] = -((1.0 - am) * beam_m[r - nv] * state[2, r] + w[r]) / (1.0 - af)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _free_e(h: float, coef: Any, beam_m: Any, beam_c: Any, beam_k: Any, out: Any) -> None:
     """``E = (1 - a_m) m + (1 - a_f)(gamma h c + beta h^2 k)`` of every beam mode alone."""
     am, af, gamma, beta = coef[0], coef[1], coef[2], coef[3]
@@ -575,7 +583,7 @@ def _free_e(h: float, coef: Any, beam_m: Any, beam_c: Any, beam_k: Any, out: Any
         )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _free_modes(coef: Any, coupling: bool, beam: Any, phi: Any, is_active: Any, nv: int,
                 fixed: Any, e_free: Any, pd: Any, pv: Any, w: Any, state: Any,
                 n_live: int) -> None:  # fmt: skip
@@ -595,7 +603,7 @@ def _free_modes(coef: Any, coupling: bool, beam: Any, phi: Any, is_active: Any, 
             state[2, r] = ((1.0 - af) * (f - c_ * pv[r] - k_ * pd[r]) - w[r]) / e_free[r - nv]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _step(h: float, per_h: Any, e_free: Any, state: Any, z: Any, zd: Any, mv: Any,
           beam_m: Any, fixed: Any, coef: Any, coupling: bool, work: Any,
           n_live: int, vpat: Any) -> int:  # fmt: skip
@@ -627,14 +635,14 @@ def _step(h: float, per_h: Any, e_free: Any, state: Any, z: Any, zd: Any, mv: An
     return n_live
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _case_outputs(b: int, veh: Any, mid: Any) -> Any:
     """Case ``b``'s arrays of :func:`_outputs`."""
     return (veh[4][b], veh[5][b], veh[6][b], veh[7][b], veh[8][b], veh[9][b], veh[10][b],
             veh[11][b], mid[0][b], mid[1][b], mid[2][b], mid[3][b])  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _live_beams(state: Any, nv: int, nm: int) -> int:
     """How many beams from the first one hold a nonzero state (``(4, n)``: ``d, v, a, g``).
     The beams past them are at rest and unloaded (no pad has reached them), so they stay
@@ -648,7 +656,7 @@ def _live_beams(state: Any, nv: int, nm: int) -> int:
     return 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _record(t: float, state: Any, z: Any, zd: Any, mv_inv: Any, case: Any, speed: float,
             coupling: bool, work: Any, acc: Any, live_rows: int, vpat: Any) -> None:  # fmt: skip
     """Outputs of a case's state under the operators in ``work[0]`` into ``work``'s sample

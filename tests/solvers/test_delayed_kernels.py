@@ -20,7 +20,7 @@ from guideway.solvers.delayed_kernels import (
     delayed_band_integrals,
 )
 from guideway.solvers.frequency import frequency_response_array
-from guideway.solvers.random import _adaptive_mean_square, band_mean_square
+from guideway.solvers.random import _adaptive_mean_square, _select_designs, band_mean_square
 
 BANDS = np.array([[0.1, 80.0], [1.0, 4.0]])
 MODELS = [gw.SuspensionModel.I, gw.SuspensionModel.II, gw.SuspensionModel.III,
@@ -131,3 +131,40 @@ def test_refusals():
                                    pitch_inertia=1.4e6, pad_length_m=3.75)  # fmt: skip
     with pytest.raises(SolverError, match="undamped or unstable"):
         gw.RandomResponseSolver().solve(car, speed_m_per_s=125.0, roughness=gw.NMI92_ROUGHNESS)
+
+
+@pytest.mark.parametrize("evaluator", ["modal", "solve"])
+def test_the_scratch_size_changes_no_number(evaluator, monkeypatch):
+    """The kernel reuses one scratch across a batch, growing it when a design's panels
+    outgrow it: a batch equals its designs run one by one, to the bit; and one design's
+    integrals from a single initial panel are the same, to the bit, whether the panel
+    arrays and scratch start at one panel (outgrown again and again by the bisection) or
+    at 4,096 (never outgrown)."""
+    if evaluator == "solve":
+        monkeypatch.setattr(delayed_kernels, "MAX_EIGENVECTOR_CONDITION", 0.0)
+    rng = np.random.default_rng(11)
+    lin = assemble(_cars(gw.SuspensionModel.IV, 4, rng))
+    p = len(lin.outputs)
+    arrays = compiled_model(lin, range(p), 100.0, 1e-6, 2.0)
+    batch, status = delayed_band_integrals(arrays, p, BANDS, rtol=1e-11)
+    assert list(status) == [0] * 4
+    for d in range(4):
+        alone = compiled_model(_select_designs(lin, np.array([d])), range(p), 100.0, 1e-6, 2.0)
+        single, _ = delayed_band_integrals(alone, p, BANDS, rtol=1e-11)
+        np.testing.assert_array_equal(single[0], batch[d])
+    n, m, s = arrays[0].shape[2], arrays[3].shape[1], arrays[5].shape[1]
+    tolerance = np.array([1e-11, 0.0, 2e5])
+    results = []
+    for capacity in (1, 4096):
+        a, b, band = np.empty(capacity), np.empty(capacity), np.zeros(capacity, dtype=np.intp)
+        a[0], b[0] = 0.1, 80.0
+        done = np.zeros((1, p))
+        code, grown = delayed_kernels._adaptive_design(
+            0, arrays, p, (a, b, band, 1), np.array([79.9]), tolerance, done,
+            delayed_kernels._buffers(n, m, s, p, capacity),
+        )  # fmt: skip
+        assert code == 0
+        assert (grown[2].shape[0] > 1) if capacity == 1 else (grown[2].shape[0] == capacity)
+        results.append(done)
+    assert np.all(results[1] > 0.0)
+    np.testing.assert_array_equal(results[0], results[1])

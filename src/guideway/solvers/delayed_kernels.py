@@ -74,6 +74,8 @@ Scratch = tuple[
 #: scratch: ``Z`` (n, n), features (3n + 2m), outputs (p) complex and (p) real; the modal
 #: evaluation's scratch
 Work = tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray, Scratch]
+#: scratch of the adaptive loop: work, node values, K15 integrals and their errors
+Buffers = tuple[Work, FloatArray, FloatArray, FloatArray]
 
 #: eigenvector matrices worse conditioned than this use the complex solve per frequency
 MAX_EIGENVECTOR_CONDITION = 1e7
@@ -371,6 +373,15 @@ def _work(n: int, m: int, s: int, p: int, columns: int) -> Work:  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _buffers(n: int, m: int, s: int, p: int, panels: int) -> Buffers:  # pragma: no cover
+    """Scratch of :func:`_adaptive_design` for up to ``panels`` panels: :func:`_work`,
+    the node values (p, 15 panels), the K15 integrals and their errors (panels, p)."""
+    columns = panels * NODES.size
+    return (_work(n, m, s, p, columns), np.empty((p, columns)), np.empty((panels, p)),
+            np.empty((panels, p)))  # fmt: skip
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _adaptive_design(
     d: int,
     model: Model,
@@ -379,20 +390,24 @@ def _adaptive_design(
     width: FloatArray,
     tolerance: FloatArray,
     done: FloatArray,
-) -> int:  # pragma: no cover - compiled
+    buffers: Buffers,
+) -> tuple[int, Buffers]:  # pragma: no cover - compiled
     """Adaptive integrals (nb, p) of design ``d`` into ``done`` from the initial
-    ``panels``; ``tolerance = (rtol, atol, max_panels)``. Returns a status code."""
+    ``panels``; ``tolerance = (rtol, atol, max_panels)``. Returns a status code and the
+    scratch (:func:`_buffers`: ``buffers``, or larger ones if the panels outgrew them;
+    the loops index the panels and nodes in use only, so larger scratch changes no
+    number)."""
     a, b, band, count = panels
     n, m, p, s = model[0].shape[2], model[3].shape[1], n_out, model[5].shape[1]
-    work = _work(n, m, s, p, a.size * NODES.size)
-    fx = np.empty((p, a.size * NODES.size))
-    kron, err = np.empty((a.size, p)), np.empty((a.size, p))
+    if buffers[2].shape[0] < a.size:
+        buffers = _buffers(n, m, s, p, a.size)
+    work, fx, kron, err = buffers
     total = count
     done[:] = 0.0
     while count:
         _values(a, b, count, d, model, work, fx)
         if not _kronrod(a, b, count, fx, kron, err):
-            return NOT_FINITE
+            return NOT_FINITE, (work, fx, kron, err)
         estimate = done.copy()
         for j in range(count):
             estimate[band[j]] += kron[j]
@@ -413,19 +428,18 @@ def _adaptive_design(
             break
         total += keep
         if total > tolerance[2]:
-            return TOO_MANY_PANELS
+            return TOO_MANY_PANELS, (work, fx, kron, err)
         if 2 * keep > a.size:
             a, b = np.concatenate((a, np.empty(2 * keep))), np.concatenate((b, np.empty(2 * keep)))
             band = np.concatenate((band, np.empty(2 * keep, np.intp)))
-            kron, err = np.empty((a.size, p)), np.empty((a.size, p))
-            work = _work(n, m, s, p, a.size * NODES.size)
-            fx = np.empty((p, a.size * NODES.size))
+            if kron.shape[0] < a.size:
+                work, fx, kron, err = _buffers(n, m, s, p, a.size)
         for j in range(keep):
             mid = 0.5 * (a[j] + b[j])
             a[keep + j], b[keep + j], band[keep + j] = mid, b[j], band[j]
             b[j] = mid
         count = 2 * keep
-    return OK
+    return OK, (work, fx, kron, err)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -438,13 +452,21 @@ def _kernel(
     result: FloatArray,
     status: npt.NDArray[np.intp],
 ) -> None:  # pragma: no cover - compiled
-    """Every design's integrals into ``result`` (B, nb, p) and status codes (B,)."""
+    """Every design's integrals into ``result`` (B, nb, p) and status codes (B,).
+
+    The scratch is allocated once for the batch and reused design after design (grown
+    when a design's panels outgrow it): allocated per design, its megabytes came from
+    fresh pages (the C allocator maps blocks this large one by one), and touching them
+    cost as much as the arithmetic."""
     width = np.empty(grid_start.size - 1)
     for i in range(width.size):
         width[i] = grid[grid_start[i + 1] - 1] - grid[grid_start[i]]
+    n, m, p, s = model[0].shape[2], model[3].shape[1], result.shape[2], model[5].shape[1]
+    buffers = _buffers(n, m, s, p, 256)
     for d in range(poles.shape[0]):
         panels = _initial_panels(grid, grid_start, _breakpoints(poles[d]), 256)
-        status[d] = _adaptive_design(d, model, result.shape[2], panels, width, tolerance, result[d])
+        status[d], buffers = _adaptive_design(d, model, p, panels, width, tolerance,
+                                              result[d], buffers)  # fmt: skip
 
 
 def terms(coefficients: FloatArray) -> Terms:

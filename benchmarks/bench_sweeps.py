@@ -16,9 +16,12 @@ the two stores' metrics must agree to 1e-12 relative (checked here). Prints case
 process and its workers, ``os.times``), with the rate two otherwise idle cores would give
 (2 / CPU per case): on a shared machine the wall rate measures the load as much as the
 code. BLAS threads are pinned to one per process. The goal (>= 5,000 cases/s batched on 2
-workers, wall) is printed as met or NOT met for the issue's case.
+workers, wall) is printed as met or NOT met for the issue's case. A batched 2,000-case
+sweep lasts about 0.3 s, so a single timing is at the mercy of the scheduler: each batched
+sweep runs ``--repeat`` times (default 3; every rate is printed) and the fastest is kept,
+as ``timeit`` does (the check of the metrics uses that run's store).
 
-Run: ``python benchmarks/bench_sweeps.py [--small]``
+Run: ``python benchmarks/bench_sweeps.py [--small] [--repeat 3]``
 """
 
 from __future__ import annotations
@@ -121,6 +124,7 @@ def spec_of(n: int) -> SweepSpec:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--small", action="store_true", help="200 and 20 cases (smoke test)")
+    parser.add_argument("--repeat", type=int, default=3, help="batched runs; the fastest is kept")
     args = parser.parse_args()
     n_freq, n_time = (200, 20) if args.small else (2000, 200)
     freq_base = tomllib.loads(BASE + "[roughness]\ncoefficient_m = 6.1e-8\n")
@@ -133,7 +137,8 @@ def main() -> None:
         spec = spec_of(n_freq)
         slow, ref, _ = timed(spec, base, "serial", 1, None)
         timed(spec_of(200), base, "processes", 2, BATCHING)  # workers' compiled code cached
-        fast, got, cpu = timed(spec, base, "processes", 2, BATCHING)
+        runs = [timed(spec, base, "processes", 2, BATCHING) for _ in range(args.repeat)]
+        fast, got, cpu = min(runs, key=lambda run: run[0])
         diff = same_metrics(ref, got)
         n = spec.n_cases
         goal_rate = n / fast if goal_rate is None else goal_rate
@@ -142,6 +147,9 @@ def main() -> None:
             f"frequency-domain, {label:15s} {n:5d} cases: per case 1 worker {n / slow:8.1f} "
             f"cases/s; batched 2 workers {n / fast:8.1f} cases/s ({slow / fast:5.1f}x); "
             f"metrics differ by {diff:.1e}\n"
+            f"    batched runs (best of {args.repeat} kept): "
+            + ", ".join(f"{n / run[0]:.0f}" for run in runs)
+            + " cases/s\n"
             f"    batched: {1e6 * cpu / n:6.1f} us CPU per case (all processes), "
             f"{2 * n / cpu:8.0f} cases/s on two idle cores"
         )

@@ -361,7 +361,9 @@ formats = ["csv"]
 def test_sweep_benchmark_runs():
     script = REPO / "benchmarks" / "bench_sweeps.py"
     proc = subprocess.run(
-        [sys.executable, str(script), "--small"], capture_output=True, text=True, check=False
-    )
+        [sys.executable, str(script), "--small", "--repeat", "2"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "coupled time-domain" in proc.stdout
+    assert proc.stdout.count("batched runs (best of 2 kept)") == 2  # both frequency sweeps

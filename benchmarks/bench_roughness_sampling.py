@@ -75,8 +75,12 @@ def main() -> None:
     exact = rough.roughness_coefficient * (BAND_M[1] - BAND_M[0])  # int A/Omega^2 dOmega
     print(f"samples: {int(LENGTH_M / SPACING_M) + 1}, band {BAND_M[0]}-{BAND_M[1]} m")
     print(f"FFT synthesis:   {t_fft:8.3f} s   mean square {fft_ms:.6e} m^2")
-    part = "" if fraction == 1 else f" (timed on 1/{fraction} of the samples, x{fraction})"
-    print(f"sum of cosines:  {t_ref:8.3f} s   mean square {ref_ms:.6e} m^2{part}")
+    if fraction == 1:
+        print(f"sum of cosines:  {t_ref:8.3f} s   mean square {ref_ms:.6e} m^2")
+    else:  # a part of the record holds no whole periods of the long wavelengths
+        print(f"sum of cosines:  {t_ref:8.3f} s   (timed on 1/{fraction} of the samples, "
+              f"x{fraction}; mean square of that part {ref_ms:.6e} m^2, not comparable: "
+              f"--full checks the whole record)")  # fmt: skip
     print(f"band integral:              mean square {exact:.6e} m^2")
     print(f"speed-up: {t_ref / t_fft:.0f}x (goal: FFT <= 0.5 s)")
     # both are exact to the rectangle rule over the whole record (a part of the reference

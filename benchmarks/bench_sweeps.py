@@ -126,6 +126,8 @@ def main() -> None:
     parser.add_argument("--small", action="store_true", help="200 and 20 cases (smoke test)")
     parser.add_argument("--repeat", type=int, default=3, help="batched runs; the fastest is kept")
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error(f"--repeat must be a whole number >= 1, got {args.repeat}")
     n_freq, n_time = (200, 20) if args.small else (2000, 200)
     freq_base = tomllib.loads(BASE + "[roughness]\ncoefficient_m = 6.1e-8\n")
     heave_base = tomllib.loads(HEAVE)

@@ -4,6 +4,11 @@ the array version refuses."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -133,29 +138,32 @@ def test_refusals():
         gw.RandomResponseSolver().solve(car, speed_m_per_s=125.0, roughness=gw.NMI92_ROUGHNESS)
 
 
-@pytest.mark.parametrize("evaluator", ["modal", "solve"])
-def test_the_scratch_size_changes_no_number(evaluator, monkeypatch):
-    """The kernel reuses one scratch across a batch, growing it when a design's panels
-    outgrow it: a batch equals its designs run one by one, to the bit; and one design's
-    integrals from a single initial panel are the same, to the bit, whether the panel
-    arrays and scratch start at one panel (outgrown again and again by the bisection) or
-    at 4,096 (never outgrown)."""
-    if evaluator == "solve":
-        monkeypatch.setattr(delayed_kernels, "MAX_EIGENVECTOR_CONDITION", 0.0)
+def _scratch_cases(evaluator):
+    """The cases of :func:`test_the_scratch_size_changes_no_number`: ``(name, got, want)``
+    arrays that must be equal to the bit."""
     rng = np.random.default_rng(11)
-    lin = assemble(_cars(gw.SuspensionModel.IV, 4, rng))
+    lin = assemble(_cars(gw.SuspensionModel.IV, 6, rng))
     p = len(lin.outputs)
     arrays = compiled_model(lin, range(p), 100.0, 1e-6, 2.0)
     batch, status = delayed_band_integrals(arrays, p, BANDS, rtol=1e-11)
-    assert list(status) == [0] * 4
-    for d in range(4):
+    assert list(status) == [0] * 6
+    cases = []
+    for d in range(6):
         alone = compiled_model(_select_designs(lin, np.array([d])), range(p), 100.0, 1e-6, 2.0)
         single, _ = delayed_band_integrals(alone, p, BANDS, rtol=1e-11)
-        np.testing.assert_array_equal(single[0], batch[d])
+        cases.append((f"design {d} alone vs in the batch", single[0], batch[d]))
+    # a scratch of one panel: grown by the first design, reused or grown by the next ones
+    # (their initial panels number 60-80); and given back after every design
+    for first, kept in ((1, 4096), (1, 1)):
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(delayed_kernels, "SCRATCH_PANELS", first)
+            patch.setattr(delayed_kernels, "SCRATCH_PANELS_KEPT", kept)
+            small, _ = delayed_band_integrals(arrays, p, BANDS, rtol=1e-11)
+        cases.append((f"batch, scratch of {first} panel kept to {kept}", small, batch))
     n, m, s = arrays[0].shape[2], arrays[3].shape[1], arrays[5].shape[1]
     tolerance = np.array([1e-11, 0.0, 2e5])
     results = []
-    for capacity in (1, 4096):
+    for capacity in (1, 4096):  # one initial panel: outgrown again and again, or never
         a, b, band = np.empty(capacity), np.empty(capacity), np.zeros(capacity, dtype=np.intp)
         a[0], b[0] = 0.1, 80.0
         done = np.zeros((1, p))
@@ -165,6 +173,41 @@ def test_the_scratch_size_changes_no_number(evaluator, monkeypatch):
         )  # fmt: skip
         assert code == 0
         assert (grown[2].shape[0] > 1) if capacity == 1 else (grown[2].shape[0] == capacity)
+        assert np.all(done > 0.0)
         results.append(done)
-    assert np.all(results[1] > 0.0)
-    np.testing.assert_array_equal(results[0], results[1])
+    cases.append(("one panel, scratch of 1 vs 4,096 panels", results[0], results[1]))
+    return cases
+
+
+@pytest.mark.parametrize("evaluator", ["modal", "solve"])
+def test_the_scratch_size_changes_no_number(evaluator, monkeypatch):
+    """The kernel reuses one scratch across a batch, growing it when a design's panels
+    outgrow it and giving back one grown too large: a batch equals its designs run one by
+    one, and a scratch of one panel (grown by the first design, reused or grown by the
+    next; or given back after each) the default one, to the bit; one design's integrals from
+    a single initial panel are the same from scratch of one panel (outgrown again and again
+    by the bisection) and of 4,096 (never outgrown)."""
+    if evaluator == "solve":
+        monkeypatch.setattr(delayed_kernels, "MAX_EIGENVECTOR_CONDITION", 0.0)
+    for name, got, want in _scratch_cases(evaluator):
+        np.testing.assert_array_equal(got, want, err_msg=name)
+
+
+def test_the_scratch_stays_in_bounds(tmp_path):
+    """The cases above with numba's bounds checks on (a fresh compilation in a subprocess):
+    an index past a scratch array's end raises there instead of writing past it."""
+    script = (
+        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "import test_delayed_kernels as t\n"
+        "for evaluator in ('modal', 'solve'):\n"
+        "    if evaluator == 'solve':\n"
+        "        t.delayed_kernels.MAX_EIGENVECTOR_CONDITION = 0.0\n"
+        "    for name, got, want in t._scratch_cases(evaluator):\n"
+        "        assert (got == want).all(), name\n"
+        "print('in bounds')\n"
+    )
+    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "NUMBA_CACHE_DIR": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          env=env, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "in bounds" in proc.stdout

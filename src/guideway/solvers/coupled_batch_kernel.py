@@ -17,13 +17,15 @@ modes per beam); every per-case array has a leading case axis. A step that ends 
 of the inputs (``brk``) stops the case there: the caller restarts it from the right limits
 and records that sample with :func:`record_sample`.
 
-The helpers of a step and of a sample are compiled inline into the step loop
-(``inline="always"``): as separate compiled calls, each call passed its tuples of arrays
-and array views across a function boundary (building and reference-counting them) and
-cost about a third of a crossing's time; inlined, the arithmetic is the same (results
-bit-identical) and one crossing of ``benchmarks/bench_coupled.py`` runs in 0.034 s instead
-of 0.050 s. The price is a longer first compilation (about 10 s more, once per machine:
-numba caches the compiled code).
+This module's helpers of a step and of a sample (``_pad_ops``; ``_step`` with its
+predictor, right-hand side, Schur solve, free modes and corrector; ``_record`` with the
+outputs and metrics) are compiled inline into the step loop (``inline="always"``; the small
+helpers of :mod:`guideway.solvers.coupled_kernel` stay ordinary calls). As separate
+compiled calls, each passed its tuples of arrays and array views across a function
+boundary (building and reference-counting them) and cost about a third of a crossing's
+time; inlined, the arithmetic is the same (results bit-identical) and one crossing of
+``benchmarks/bench_coupled.py`` runs in 0.034 s instead of 0.050 s. The price is a longer
+first compilation (about 10 s more, once per machine: numba caches the compiled code).
 """
 
 from __future__ import annotations

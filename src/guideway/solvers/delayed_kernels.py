@@ -83,6 +83,12 @@ MAX_EIGENVECTOR_CONDITION = 1e7
 #: status codes of the kernel
 OK, TOO_MANY_PANELS, NOT_FINITE = 0, 1, 2
 
+#: panels the kernel's scratch holds at first (it grows when a design needs more)
+SCRATCH_PANELS = 256
+#: a scratch grown past this many panels by one design is given back after that design
+#: (one design near ``max_panels`` would otherwise keep its gigabyte for the whole batch)
+SCRATCH_PANELS_KEPT = 4096
+
 
 @numba.njit(cache=True, error_model="numpy")
 def _solve(z: ComplexArray, q: ComplexArray, n: int) -> None:  # pragma: no cover - compiled
@@ -451,22 +457,27 @@ def _kernel(
     tolerance: FloatArray,
     result: FloatArray,
     status: npt.NDArray[np.intp],
+    scratch_panels: tuple[int, int],
 ) -> None:  # pragma: no cover - compiled
     """Every design's integrals into ``result`` (B, nb, p) and status codes (B,).
 
-    The scratch is allocated once for the batch and reused design after design (grown
-    when a design's panels outgrow it): allocated per design, its megabytes came from
-    fresh pages (the C allocator maps blocks this large one by one), and touching them
-    cost as much as the arithmetic."""
+    The scratch is allocated once for the batch, for ``scratch_panels[0]`` panels, and
+    reused design after design (grown when a design's panels outgrow it; given back after
+    a design that grew it past ``scratch_panels[1]``): allocated per design, its megabytes
+    came from fresh pages (the C allocator maps blocks this large one by one), and touching
+    them cost as much as the arithmetic."""
     width = np.empty(grid_start.size - 1)
     for i in range(width.size):
         width[i] = grid[grid_start[i + 1] - 1] - grid[grid_start[i]]
     n, m, p, s = model[0].shape[2], model[3].shape[1], result.shape[2], model[5].shape[1]
-    buffers = _buffers(n, m, s, p, 256)
+    first, kept = scratch_panels
+    buffers = _buffers(n, m, s, p, first)
     for d in range(poles.shape[0]):
         panels = _initial_panels(grid, grid_start, _breakpoints(poles[d]), 256)
         status[d], buffers = _adaptive_design(d, model, p, panels, width, tolerance,
                                               result[d], buffers)  # fmt: skip
+        if buffers[2].shape[0] > kept:
+            buffers = _buffers(n, m, s, p, first)
 
 
 def terms(coefficients: FloatArray) -> Terms:
@@ -573,5 +584,5 @@ def delayed_band_integrals(
     status = np.zeros(batch, dtype=np.intp)
     tolerance = np.array([rtol, atol, float(max_panels)])
     _kernel(model, np.ascontiguousarray(poles, dtype=complex), grid, grid_start, tolerance,
-            result, status)  # fmt: skip
+            result, status, (int(SCRATCH_PANELS), int(SCRATCH_PANELS_KEPT)))  # fmt: skip
     return result, status

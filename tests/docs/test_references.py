@@ -93,7 +93,7 @@ def test_the_unshipped_model_brief_is_never_cited():
 @pytest.mark.parametrize(
     ("line", "expected"),
     [
-        ("see MODEL.md §3", ["MODEL.md"]),
+        ("see NOTES.md §3", ["NOTES.md"]),
         ("(docs/models.md §5.4)", ["docs/models.md"]),
         ("run examples/train_on_flexible_spans.toml", ["examples/train_on_flexible_spans.toml"]),
     ],
@@ -101,4 +101,4 @@ def test_the_unshipped_model_brief_is_never_cited():
 def test_the_scanner_finds_citations(line, expected):
     """The patterns catch what they are meant to (so the tests above can fail)."""
     assert _MD.findall(line) + [p for p in _PATH.findall(line) if not p.endswith(".md")] == expected
-    assert not _resolves("MODEL.md", ROOT / "README.md")
+    assert not _resolves("NOTES.md", ROOT / "README.md")

@@ -44,9 +44,7 @@ class CoupledWindow:
     def __init__(self, system: CoupledSystem, stats: WindowStats) -> None:
         self.window_s = stats.window_s
         self._system = system
-        self._sum_sq, self._peak = stats.sum_sq.copy(), stats.peak.copy()
-        self._max_deflection = stats.max_deflection.copy()
-        self._samples_s = (stats.first_s, stats.last_s)
+        self._stats = stats.snapshot()
 
     def _dataset(self, values: FloatArray, attrs: dict[str, Any] | None = None) -> xr.Dataset:
         return outputs_to_dataset(values, self._system.model, leading_dims=(), attrs=attrs)
@@ -55,13 +53,13 @@ class CoupledWindow:
     def rms(self) -> xr.Dataset:
         start, end = self.window_s
         attrs = {"window_start_s": start, "window_end_s": end, "quantity": "rms"}
-        return self._dataset(np.sqrt(self._sum_sq / (end - start)), attrs)
+        return self._dataset(self._stats.rms(), attrs)
 
     @functools.cached_property
     def rms_over_samples(self) -> xr.Dataset:
-        first, last = self._samples_s
+        first, last = self._stats.first_s, self._stats.last_s
         attrs = {"window_start_s": first, "window_end_s": last, "quantity": "rms"}
-        return self._dataset(np.sqrt(self._sum_sq / (last - first)), attrs)
+        return self._dataset(self._stats.rms(over_samples=True), attrs)
 
     def rms_at(self, quantity: str, location: str | None = None) -> FloatArray:
         """The RMS over the window (``rms``'s values) of every output of ``quantity`` (at
@@ -71,17 +69,16 @@ class CoupledWindow:
             i for i, info in enumerate(self._system.model.outputs)
             if info.quantity == quantity and (location is None or info.location == location)
         ]  # fmt: skip
-        start, end = self.window_s
-        return np.sqrt(self._sum_sq[rows] / (end - start))
+        return self._stats.rms()[rows]
 
     @functools.cached_property
     def peak(self) -> xr.Dataset:
-        return self._dataset(self._peak)
+        return self._dataset(self._stats.peak)
 
     @functools.cached_property
     def max_deflection_m(self) -> xr.DataArray:
         coords = {"midspan_x_m": ("midspan", self._system.midspans_m)}
-        return xr.DataArray(self._max_deflection, dims="midspan", coords=coords,
+        return xr.DataArray(self._stats.max_deflection, dims="midspan", coords=coords,
                             attrs={"units": "m"})  # fmt: skip
 
 
@@ -112,6 +109,14 @@ class WindowStats:
         self.sum_sq = self.sum_sq + (0.5 * (sq[1:] + sq[:-1]) * np.diff(tw)[:, None]).sum(axis=0)
         self._prev = (float(tw[-1]), sq[-1])
         self.peak = np.maximum(self.peak, np.abs(y[inside]).max(axis=0))
+
+    def snapshot(self) -> WindowStats:
+        """An independent copy of the statistics so far (later samples do not change it)."""
+        copy = WindowStats.__new__(WindowStats)
+        copy.__dict__.update(self.__dict__)
+        copy.sum_sq, copy.peak = self.sum_sq.copy(), self.peak.copy()
+        copy.max_deflection = self.max_deflection.copy()
+        return copy
 
     def rms(self, over_samples: bool = False) -> FloatArray:
         """RMS over the window (``over_samples``: over its first to last sample)."""
